@@ -31,7 +31,7 @@ from blade_sim.scenario import load_scenario
 from blade_sim.simulate import simulate_scenario, simulator_for
 from blade_sim.sinks import run_info
 from viewers.mcap_reader import decode_f8, read_recording
-from viewers.mcap_sink import SCENE_UPDATE_SCHEMA, TOPICS, McapSink, _fixed_text, encode_f8
+from viewers.mcap_sink import SCENE_UPDATE_SCHEMA, TOPICS, McapSink, _fixed_text, encode_f8, scene_stations
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "mod0_rated.toml"
@@ -207,6 +207,9 @@ def test_scene_draws_the_deflected_blade(recording):
     with open(path, "rb") as f:
         scenes = [(m.log_time, json.loads(m.data)) for _, _, m in make_reader(f).iter_messages("/blade_scene")]
     N, l, e1, bp, H = info.n_modes, info.length, info.hub_offset, info.precone, info.hub_height
+    sel = scene_stations(len(info.xbar), _DEF["scene_points"])  # the scene's points: 21 of the 41 stations
+    assert len(sel) == 21 and sel[0] == 0 and sel[-1] == len(info.xbar) - 1
+    xbar, flap, lag = info.xbar[sel], info.flap[:, sel], info.lag[:, sel]
     for log_time, m in (scenes[0], scenes[17], scenes[-1]):
         i = int(np.flatnonzero(np.rint(t * 1e9).astype(np.int64) == log_time)[0])
         (ent,) = m["entities"]
@@ -217,10 +220,10 @@ def test_scene_draws_the_deflected_blade(recording):
         c, s = math.cos(psi[i]), math.sin(psi[i])
         x, y, Z = np.array([c, s, 0.0]), np.array([-s, c, 0.0]), np.array([0.0, 0.0, 1.0])
         ex, ez = math.cos(bp) * x + math.sin(bp) * Z, -math.sin(bp) * x + math.cos(bp) * Z
-        w = l * (q[i, :N] @ info.flap)
-        v = -l * (q[i, N:2 * N] @ info.lag)
-        r = e1 * x + np.outer(info.xbar * l, ex) + np.outer(v, y) + np.outer(w, ez)
-        np.testing.assert_allclose(pts, r, atol=2e-6)
+        w = l * (q[i, :N] @ flap)
+        v = -l * (q[i, N:2 * N] @ lag)
+        r = e1 * x + np.outer(xbar * l, ex) + np.outer(v, y) + np.outer(w, ez)
+        np.testing.assert_allclose(pts, r, atol=5.1e-5)  # 4 decimals (0.1 mm)
         # the pose takes the hub frame into the world frame: X (down) -> -Z, Z (downwind) -> +X, hub at z = H
         o = line["pose"]["orientation"]
         qv, qw = np.array([o["x"], o["y"], o["z"]]), o["w"]
@@ -442,7 +445,8 @@ def test_bad_files_give_one_line_input_errors(recording, tmp_path):
 
 def test_sink_arguments_are_checked():
     for kw in ({"chunk_seconds": 0.0}, {"batch_seconds": float("nan")}, {"compression": "gzip"},
-               {"scene_per_rev": -1}, {"plot_per_rev": 1.5}, {"zstd_level": 99}, {"chunk_bytes": 10}):
+               {"scene_per_rev": -1}, {"plot_per_rev": 1.5}, {"zstd_level": 99}, {"chunk_bytes": 10},
+               {"scene_points": 1}, {"scene_points": 3.0}):
         with pytest.raises(InputError):
             McapSink("x.mcap", **kw)
 
@@ -627,7 +631,7 @@ def test_compiled_and_numpy_paths_write_the_same_recording(recording, tmp_path):
         else:
             px = [[p["x"], p["y"], p["z"]] for p in json.loads(x)["entities"][0]["lines"][0]["points"]]
             py = [[p["x"], p["y"], p["z"]] for p in json.loads(y)["entities"][0]["lines"][0]["points"]]
-            np.testing.assert_allclose(px, py, rtol=0, atol=1.000001e-6)
+            np.testing.assert_allclose(px, py, rtol=0, atol=1.000001e-4)
 
 
 def test_reads_format_1_recordings(tmp_path):

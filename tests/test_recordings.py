@@ -32,7 +32,7 @@ class Keep:
 
 
 def rrd_scalars(path) -> dict[str, np.ndarray]:
-    """Scalar entities of an .rrd file and their values in time order (sim_time)."""
+    """Scalar series of an .rrd file (entity[instance]) and their values in time order (sim_time)."""
     import pyarrow as pa  # rerun's chunks are arrow record batches
 
     out = {}
@@ -46,8 +46,10 @@ def rrd_scalars(path) -> dict[str, np.ndarray]:
             continue
         tcol = rb.column(names.index("sim_time"))
         t = tcol.cast(pa.int64()).to_numpy(zero_copy_only=False).astype(float)  # durations in ns
-        v = np.array([x[0] for x in rb.column(names.index(col)).to_pylist()], dtype=float)
-        out.setdefault(chunk.entity_path, []).append((t, v))
+        rows = rb.column(names.index(col)).to_pylist()  # a list of scalars per row (one per series)
+        for k in range(len(rows[0]) if rows else 0):
+            v = np.array([x[k] for x in rows], dtype=float)
+            out.setdefault(f"{chunk.entity_path}[{k}]", []).append((t, v))
     res = {}
     for k, parts in out.items():
         t = np.concatenate([p[0] for p in parts])

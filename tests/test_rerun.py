@@ -154,11 +154,15 @@ def test_values_and_timelines(run):
     ents, _ = run["read"]
     b = keep.joined()
     names = list(keep.info.output_names)
-    for e, (out, _) in SCALAR_ENTITIES.items():
-        np.testing.assert_allclose(column(ents[e], "Scalars:scalars"), b.outputs[:, names.index(out)], rtol=0,
-                                   atol=0, err_msg=e)
-    np.testing.assert_allclose(column(ents["tip/flap"], "sim_time"), b.t, rtol=0, atol=1e-9)
-    rev = column(ents["tip/flap"], "revolution")
+    for e, series in SCALAR_ENTITIES.items():  # one Scalars instance per series, in the order of SCALAR_ENTITIES
+        cols = [names.index(out) for out, _ in series]
+        np.testing.assert_allclose(column(ents[e], "Scalars:scalars").reshape(-1, len(cols)), b.outputs[:, cols],
+                                   rtol=0, atol=0, err_msg=e)
+    assert [o for series in SCALAR_ENTITIES.values() for o, _ in series] == [
+        "tip_flap", "tip_lag", "tip_torsion", "root_M_out", "mc_M_out", "root_M_in", "mc_M_in"]
+    for e in SCALAR_ENTITIES:
+        np.testing.assert_allclose(column(ents[e], "sim_time"), b.t, rtol=0, atol=1e-9)
+    rev = column(ents["tip/deflection"], "revolution")
     np.testing.assert_array_equal(rev, np.floor((b.psi - b.psi[0]) / (2 * math.pi) + 1e-9))
     assert rev[0] == 0 and rev[-1] == 2 and np.all(np.diff(rev) >= 0)  # 2 revolutions: the last sample starts #2
 
@@ -169,7 +173,9 @@ def test_tip_geometry(run):
     ents, _ = run["read"]
     info, b = keep.info, keep.joined()
     names = list(info.output_names)
-    pts = column(ents["blade/elastic_axis"], "LineStrips3D:strips").reshape(-1, len(info.xbar), 3)
+    K = len(sink._stations)
+    assert K == min(sink.strip_points, len(info.xbar)) and sink._stations[-1] == len(info.xbar) - 1  # tip included
+    pts = column(ents["blade/elastic_axis"], "LineStrips3D:strips").reshape(-1, K, 3)
     k = np.arange(0, len(b), sink.strip_every)
     assert len(pts) == len(k)
     psi = b.psi[k]
@@ -204,8 +210,8 @@ def test_blueprint(run):
     assert kinds == ["3D", "TimeSeries", "TimeSeries", "TimeSeries", "TimeSeries"], views
     queries = [v["query"] for v in views.values()]
     assert {"/blade/**", "/scene/**"} in queries
-    assert {"/tip/flap", "/tip/lag"} in queries and {"/tip/torsion"} in queries
-    assert {"/root/M_out", "/root/mc_M_out"} in queries and {"/root/M_in", "/root/mc_M_in"} in queries
+    assert {"/tip/deflection"} in queries and {"/tip/torsion"} in queries
+    assert {"/root/M_out"} in queries and {"/root/M_in"} in queries
 
 
 def _rerun_cli():
@@ -235,8 +241,8 @@ def test_write_rrd(run, tmp_path):
         assert ents[e]["timelines"] == {"sim_time", "revolution"}
     for e in SCALAR_ENTITIES:
         assert ents[e]["rows"] == len(b)
-    np.testing.assert_array_equal(column(ents["root/mc_M_in"], "Scalars:scalars"),
-                                  column(ref["root/mc_M_in"], "Scalars:scalars"))
+    np.testing.assert_array_equal(column(ents["root/M_in"], "Scalars:scalars"),
+                                  column(ref["root/M_in"], "Scalars:scalars"))
     cli = _rerun_cli()
     if cli is not None:
         assert subprocess.run([cli, "rrd", "verify", str(path)], capture_output=True, timeout=60).returncode == 0
@@ -264,7 +270,7 @@ def test_write_cost(run, tmp_path, capsys):
     fx = run["sink"]
     with capsys.disabled():
         print(f"\nRerunSink at 1 deg output (360 samples/rev, strips every {sink.strip_every}th sample, "
-              f"{len(keep.info.xbar)} points each):\n"
+              f"{len(sink._stations)} points each):\n"
               f"  write: {1e6 * w:.2f} us/sample (+ close/flush {1e6 * c:.2f} us/sample) over {n} samples; "
               f"in the 3 s run: {1e6 * fx.t_write / fx.n_samples:.2f} us/sample\n"
               f"  simulation alone: {1e6 * sim:.2f} us/sample -> the sink adds {100 * (w + c) / sim:.0f} % "
@@ -297,12 +303,13 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     sink.close()
     assert sent == sorted(sent) and 0 < sent[0] < sent[-1] == keep.n  # each write of 1.5 s flushes
     ents, _ = read_rrd(tmp_path / "often.rrd")
-    assert ents["tip/flap"]["rows"] == keep.n and len(ents["tip/flap"]["chunks"]) >= 2
-    np.testing.assert_array_equal(column(ents["tip/flap"], "Scalars:scalars"),
+    assert ents["tip/deflection"]["rows"] == keep.n and len(ents["tip/deflection"]["chunks"]) >= 2
+    np.testing.assert_array_equal(column(ents["tip/deflection"], "Scalars:scalars").reshape(-1, 2)[:, 0],
                                   keep.joined().outputs[:, list(keep.info.output_names).index("tip_flap")])
 
 
 def test_sink_arguments_are_checked():
-    for kw in ({"strip_every": 0}, {"display_scale": 0.0}, {"flush_seconds": -1.0}, {"flush_wall": float("nan")}):
+    for kw in ({"strip_every": 0}, {"display_scale": 0.0}, {"flush_seconds": -1.0}, {"flush_wall": float("nan")},
+               {"strip_points": 1}, {"strip_points": 2.5}):
         with pytest.raises(ValueError):
             RerunSink("x.rrd", **kw)

@@ -74,7 +74,7 @@ The display channels are decimated: a SceneUpdate at the first sample of every a
 5-10 us, so 36 a revolution add about 0.5 us a sample), a ``/plot`` message at the first sample of every sector
 of 2 pi / ``plot_per_rev`` (36 by default: every 10 deg); 0 writes none. Their numbers are written as fixed-width
 decimal text, blank-padded on the left (JSON whitespace), so that every message of a channel has the same length:
-the scene's coordinates with 6 decimals (1 um), sec / nsec as integers, the plot's values with 9 decimals
+the scene's coordinates with 4 decimals (0.1 mm), sec / nsec as integers, the plot's values with 9 decimals
 (rounded: the exact values are in the sample channels). A value too large for its field (1e4 m in the scene, 1e6
 in the plot) makes the messages of that batch go through %-formatting / json.dumps instead; a scene frame with a
 non-finite point is skipped, a plot message with a non-finite value is written by json.dumps (NaN, Infinity).
@@ -87,7 +87,9 @@ with the primitive's pose: position (0, 0, H), orientation the rotation of 90 de
 vector is x = cos(psi) X + sin(psi) Y, the tangential y = -sin(psi) X + cos(psi) Y; with precone bp the axis is
 e_x = cos(bp) x + sin(bp) Z and the flap direction e_z = -sin(bp) x + cos(bp) Z. The point at x0 = xbar l is
 r = e1 x + x0 e_x + s (v y + w e_z), w = l sum_i g_i flap_i(xbar), v = -l sum_i h_i lag_i(xbar) (g the first N, h the
-next N entries of q), s = ``display_scale`` (1 by default: true scale). The hub is a sphere, the tower a cylinder
+next N entries of q), s = ``display_scale`` (1 by default: true scale), at ``scene_points`` of the stations
+xbar (21 by default: every other one of run_info's 41, root and tip included, ``scene_stations``). The hub is a
+sphere, the tower a cylinder
 from the ground to the hub (i.e. from the hub down along +X by H).
 
 Metadata records (all values strings): ``scenario`` (name, text: the scenario file), ``blade`` (text: the blade
@@ -124,7 +126,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["McapSink", "TOPICS", "SAMPLE_TOPICS", "PLOT_FIELDS", "FORMAT_VERSION", "SCENE_UPDATE_SCHEMA",
+__all__ = ["McapSink", "scene_stations", "TOPICS", "SAMPLE_TOPICS", "PLOT_FIELDS", "FORMAT_VERSION", "SCENE_UPDATE_SCHEMA",
            "SCENE_SCHEMA_SOURCE", "encode_f8"]
 
 FORMAT_VERSION = "2"
@@ -138,7 +140,7 @@ _NS = 1_000_000_000
 _Q45 = math.sqrt(0.5)
 _HUB_QUAT = {"x": 0.0, "y": _Q45, "z": 0.0, "w": _Q45}  # hub/ground frame (X down, Z downwind) in world (Z up)
 _IDENT = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
-_SCENE_W, _SCENE_D = 12, 6  # scene numbers: 12 characters, 6 decimals (|x| < 1e4 m)
+_SCENE_W, _SCENE_D = 10, 4  # scene numbers: 10 characters, 4 decimals (0.1 mm; |x| < 1e4 m)
 _PLOT_W, _PLOT_D = 17, 9  # plot numbers: 17 characters, 9 decimals (|x| < 1e6)
 _SLOT = '"@#@"'  # a numeric slot in a template's JSON text
 _MAGIC = b"\x89MCAP0\r\n"
@@ -146,6 +148,14 @@ _MSG = struct.Struct("<BQHIQQ")  # a Message record's head: opcode, length, chan
 _MSG_FIELDS = 2 + 4 + 8 + 8  # its fields before the data
 _CHUNK = struct.Struct("<BQQQQI")  # a Chunk record's head: opcode, length, start, end, uncompressed size, crc
 _INDEX = struct.Struct("<BQHI")  # a MessageIndex record's head: opcode, length, channel_id, records' byte length
+
+
+def scene_stations(K: int, points: int) -> np.ndarray:
+    """The indexes (into RunInfo.xbar, K stations) of the scene's points: ``points`` of them spread evenly from the
+    root to the tip, both included (all K when points >= K)."""
+    if points >= K:
+        return np.arange(K)
+    return np.unique(np.rint(np.linspace(0.0, K - 1, points)).astype(np.int64))
 
 
 def _dumps(obj) -> bytes:
@@ -751,7 +761,7 @@ class McapSink:
 
     def __init__(self, path, *, chunk_seconds: float = 1.0, compression: str = "zstd", batch_seconds: float = 1.0,
                  scene_per_rev: int = 12, plot_per_rev: int = 36, display_scale: float = 1.0,
-                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -1):
+                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -7, scene_points: int = 21):
         from blade_sim.errors import InputError
 
         def _pos(name, v, hi=None):
@@ -767,6 +777,8 @@ class McapSink:
         _pos("chunk_seconds", chunk_seconds, 1e6)
         _pos("batch_seconds", batch_seconds, 1e6)
         _pos("display_scale", display_scale)
+        if isinstance(scene_points, bool) or not isinstance(scene_points, int) or not 2 <= scene_points <= 10000:
+            raise InputError("McapSink", "scene_points", f"must be an integer in [2, 10000], got {scene_points!r}")
         if compression not in ("zstd", "lz4", "none", ""):
             raise InputError("McapSink", "compression", f"must be 'zstd', 'lz4' or 'none', got {compression!r}")
         _per_rev("scene_per_rev", scene_per_rev)
@@ -782,6 +794,7 @@ class McapSink:
         self.scene_per_rev = scene_per_rev
         self.plot_per_rev = plot_per_rev
         self.display_scale = float(display_scale)
+        self.scene_points = scene_points
         self.chunk_bytes = chunk_bytes
         self.zstd_level = zstd_level
         self._cs_ns = max(1, int(round(self.chunk_seconds * _NS)))
@@ -1114,10 +1127,12 @@ class McapSink:
     # --- scene ---
     def _scene_setup(self, info) -> None:
         self._N = int(info.n_modes)
-        self._x0 = np.asarray(info.xbar, dtype=float) * float(info.length)
+        xbar = np.asarray(info.xbar, dtype=float)
+        self._scene_stations = sel = scene_stations(len(xbar), self.scene_points)
+        self._x0 = xbar[sel] * float(info.length)
         K = len(self._x0)
-        self._flap = np.asarray(info.flap, dtype=float).reshape(self._N, K)
-        self._lag = np.asarray(info.lag, dtype=float).reshape(self._N, K)
+        self._flap = np.asarray(info.flap, dtype=float).reshape(self._N, -1)[:, sel]
+        self._lag = np.asarray(info.lag, dtype=float).reshape(self._N, -1)[:, sel]
         l, e1, bp, H = float(info.length), float(info.hub_offset), float(info.precone), float(info.hub_height)
         self._l, self._e1, self._cb, self._sb = l, e1, math.cos(bp), math.sin(bp)
         self._flap_s = np.ascontiguousarray(self.display_scale * l * self._flap)  # w = g @ _flap_s

@@ -19,28 +19,32 @@ viewer puts -X up. The hub centre is the origin.
 
 Entities:
 
-- ``blade/elastic_axis`` (LineStrips3D): the deflected elastic axis, one strip of K = len(info.xbar) points (41 from
-  ``run_info``) per row, at every ``strip_every``-th sample counted over the whole run (default 8: every 8 deg of
-  azimuth at the default 1 deg output, 45 strips a revolution, 30 a simulated second at 40 rpm; it was 4 before
-  the cost of logging was cut: the strips are about a third of the sink's time and file), deflections times
-  ``display_scale`` (default 10).
+- ``blade/elastic_axis`` (LineStrips3D): the deflected elastic axis, one strip per row of ``strip_points`` points
+  (default 21: every other one of the 41 stations of ``run_info``, root and tip included, ``strip_stations``; the
+  axis is a smooth combination of the mode shapes, and 21 points draw it as well as 41 at half the bytes) at every
+  ``strip_every``-th sample counted over the whole run (default 8: every 8 deg of azimuth at the default 1 deg
+  output, 45 strips a revolution, 30 a simulated second at 40 rpm), deflections times ``display_scale`` (default
+  10).
 - ``blade/undeformed`` (LineStrips3D): the undeflected, preconed axis (2 points) at the same rows.
 - ``scene/hub`` (Points3D, static): the hub centre at the origin, radius hub_offset / 2.
 - ``scene/tower`` (LineStrips3D, static): from the hub centre down to the ground, length hub_height along +X.
-- ``tip/flap``, ``tip/lag`` (Scalars, m), ``tip/torsion`` (Scalars, rad): the outputs tip_flap, tip_lag (positive
-  against the rotation, the paper's h), tip_torsion, at every sample.
-- ``root/M_out``, ``root/M_in`` (Scalars, N m): root bending moments by force summation (root_M_out, root_M_in);
-  ``root/mc_M_out``, ``root/mc_M_in``: the same by moment-curvature (mc_M_out, mc_M_in), at every sample.
+- ``tip/deflection`` (Scalars, m, two series): the outputs tip_flap and tip_lag (positive against the rotation,
+  the paper's h); ``tip/torsion`` (Scalars, rad): tip_torsion.
+- ``root/M_out`` (Scalars, N m, two series): the root out-of-plane bending moment by force summation (root_M_out)
+  and by moment-curvature (mc_M_out); ``root/M_in``: the in-plane one (root_M_in, mc_M_in).
 - ``info/scenario`` (TextDocument, markdown, static): geometry, display scale, versions and the scenario file;
   ``info/blade`` (TextDocument, static): the blade file's text.
 - ``/`` (ViewCoordinates.DLF, static).
 
-Each scalar entity gets one row per sample (a static ``SeriesLines`` names the series with its unit). Timelines:
+Each scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES``
+(all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): one
+entity per time-series view, 4 rows a sample instead of 7 (rerun's cost goes with the rows: every row carries its
+row id and both timelines). Timelines:
 ``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
 psi_0 the first sample's azimuth of the recording).
 
 Batching (the cost of logging): ``write`` only buffers the batch (the scalar columns, and the states at the strip
-rows); the buffer is sent with one ``rr.send_columns`` per entity (9 calls) when it holds ``flush_seconds`` of
+rows); the buffer is sent with one ``rr.send_columns`` per entity (6 calls) when it holds ``flush_seconds`` of
 simulated time (default 10 s, about 6.7 revolutions at 40 rpm, 2400 samples at 1 deg), when its first sample was
 buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
 8192 samples, at ``flush()`` and at ``close()`` (also after Ctrl-C). The columns are handed to rerun ready-made
@@ -63,8 +67,8 @@ to the quotient so that a sample at exactly psi_0 + 2 pi k, up to rounding, star
 
 Blueprint (``blueprint()``, sent as the default blueprint of the file / viewer): a horizontal split, the 3D view
 of ``blade/**`` and ``scene/**`` on the left (3/5), on the right a column of four time-series views: tip flap and
-lag [m], tip torsion [rad], root out-of-plane moment (``root/M_out`` against ``root/mc_M_out``), root in-plane moment
-(``root/M_in`` against ``root/mc_M_in``).
+lag [m] (``tip/deflection``), tip torsion [rad], root out-of-plane moment (``root/M_out``: force summation against
+moment-curvature), root in-plane moment (``root/M_in``).
 
 Reading a file back in rerun 0.41 (there is no ``rerun.dataframe`` / ``rerun.recording`` module any more)::
 
@@ -83,18 +87,17 @@ import warnings
 
 import numpy as np
 
-__all__ = ["RerunSink", "write_rrd", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
+__all__ = ["RerunSink", "write_rrd", "strip_stations", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
-# entity -> (output name, series label with unit)
+# entity -> its series: (output name, series label with unit), one instance of Scalars each; one entity per
+# time-series view of the blueprint (the series of a view share a unit), so that a sample is 4 rows, not 7
 SCALAR_ENTITIES = {
-    "tip/flap": ("tip_flap", "tip flap [m]"),
-    "tip/lag": ("tip_lag", "tip lag [m]"),
-    "tip/torsion": ("tip_torsion", "tip torsion [rad]"),
-    "root/M_out": ("root_M_out", "M_out, force summation [N m]"),
-    "root/M_in": ("root_M_in", "M_in, force summation [N m]"),
-    "root/mc_M_out": ("mc_M_out", "M_out, moment-curvature [N m]"),
-    "root/mc_M_in": ("mc_M_in", "M_in, moment-curvature [N m]"),
+    "tip/deflection": (("tip_flap", "tip flap [m]"), ("tip_lag", "tip lag [m]")),
+    "tip/torsion": (("tip_torsion", "tip torsion [rad]"),),
+    "root/M_out": (("root_M_out", "M_out, force summation [N m]"), ("mc_M_out", "M_out, moment-curvature [N m]")),
+    "root/M_in": (("root_M_in", "M_in, force summation [N m]"), ("mc_M_in", "M_in, moment-curvature [N m]")),
 }
+SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # first and second series of an entity
 STRIP_ENTITIES = ("blade/elastic_axis", "blade/undeformed")
 STATIC_ENTITIES = ("scene/hub", "scene/tower", "info/scenario", "info/blade")
 TIMELINES = ("sim_time", "revolution")
@@ -121,12 +124,10 @@ def blueprint(display_scale: float = 10.0, length: float | None = None):
     scene = rrb.Spatial3DView(origin="/", contents=["/blade/**", "/scene/**"],
                               name=f"blade (deflections x{display_scale:g})", eye_controls=eye)
     series = rrb.Vertical(
-        rrb.TimeSeriesView(origin="/tip", contents=["/tip/flap", "/tip/lag"], name="tip flap, lag [m]"),
+        rrb.TimeSeriesView(origin="/tip", contents=["/tip/deflection"], name="tip flap, lag [m]"),
         rrb.TimeSeriesView(origin="/tip", contents=["/tip/torsion"], name="tip torsion [rad]"),
-        rrb.TimeSeriesView(origin="/root", contents=["/root/M_out", "/root/mc_M_out"],
-                           name="root out-of-plane moment [N m]"),
-        rrb.TimeSeriesView(origin="/root", contents=["/root/M_in", "/root/mc_M_in"],
-                           name="root in-plane moment [N m]"),
+        rrb.TimeSeriesView(origin="/root", contents=["/root/M_out"], name="root out-of-plane moment [N m]"),
+        rrb.TimeSeriesView(origin="/root", contents=["/root/M_in"], name="root in-plane moment [N m]"),
     )
     return rrb.Blueprint(rrb.Horizontal(scene, series, column_shares=[3, 2]), collapse_panels=False)
 
@@ -144,11 +145,14 @@ class RerunSink:
 
     def __init__(self, path=None, *, spawn: bool = False, connect=None, application_id: str = "blade-sim",
                  display_scale: float = 10.0, strip_every: int = 8, port: int = 9876, recording_id=None,
-                 flush_timeout: float = 60.0, flush_seconds: float = 10.0, flush_wall: float = 0.5):
+                 flush_timeout: float = 60.0, flush_seconds: float = 10.0, flush_wall: float = 0.5,
+                 strip_points: int = 21):
         if path is None and not spawn and not connect:
             raise ValueError("RerunSink needs a path (an .rrd file), spawn=True or a connect URL")
         if not (int(strip_every) >= 1):
             raise ValueError(f"strip_every must be >= 1, got {strip_every!r}")
+        if isinstance(strip_points, bool) or not isinstance(strip_points, int) or strip_points < 2:
+            raise ValueError(f"strip_points must be an integer >= 2, got {strip_points!r}")
         if not (math.isfinite(display_scale) and display_scale > 0):
             raise ValueError(f"display_scale must be > 0, got {display_scale!r}")
         for name, v in (("flush_seconds", flush_seconds), ("flush_wall", flush_wall)):
@@ -160,6 +164,7 @@ class RerunSink:
         self.application_id = application_id
         self.display_scale = float(display_scale)
         self.strip_every = int(strip_every)
+        self.strip_points = strip_points
         self.port = int(port)
         self.recording_id = recording_id
         self.flush_timeout = float(flush_timeout)
@@ -198,12 +203,15 @@ class RerunSink:
         # geometry in the model's terms
         names = list(info.output_names)
         self._entities = list(SCALAR_ENTITIES)
-        self._cols = [names.index(o) for o, _ in SCALAR_ENTITIES.values()]
+        self._cols = [names.index(o) for series in SCALAR_ENTITIES.values() for o, _ in series]
+        self._widths = [len(series) for series in SCALAR_ENTITIES.values()]
         self._N = int(info.n_modes)
         l = float(info.length)
-        self._x0 = np.asarray(info.xbar, dtype=float) * l  # (K,)
-        self._flap = l * np.asarray(info.flap, dtype=float)  # (N, K): w = g @ flap
-        self._lag = -l * np.asarray(info.lag, dtype=float)  # v = h @ lag
+        xbar = np.asarray(info.xbar, dtype=float)
+        self._stations = sel = strip_stations(len(xbar), self.strip_points)
+        self._x0 = xbar[sel] * l  # (K,)
+        self._flap = l * np.asarray(info.flap, dtype=float).reshape(self._N, -1)[:, sel]  # (N, K): w = g @ flap
+        self._lag = -l * np.asarray(info.lag, dtype=float).reshape(self._N, -1)[:, sel]  # v = h @ lag
         self._cb, self._sb = math.cos(info.precone), math.sin(info.precone)
         self._e1 = float(info.hub_offset)
         sc = self.display_scale
@@ -262,7 +270,8 @@ class RerunSink:
             return
         try:
             self.flush()
-            self.rec.flush(timeout_sec=self.flush_timeout)
+            if self.spawn or self.connect:  # bounded wait for a viewer (disconnect() flushes the file sink itself)
+                self.rec.flush(timeout_sec=self.flush_timeout)
         except Exception as exc:  # e.g. "gRPC has been unable to connect": the file sink is flushed all the same
             warnings.warn(f"RerunSink: flushing the recording failed: {exc}", RuntimeWarning, stacklevel=2)
         finally:
@@ -280,8 +289,9 @@ class RerunSink:
         rec.log("scene/tower", rr.LineStrips3D([[[0.0, 0.0, 0.0], [info.hub_height, 0.0, 0.0]]],
                                                radii=[0.3], colors=[[150, 150, 150]], labels=["tower"]),
                 static=True, strict=True)
-        for e, (_, label) in SCALAR_ENTITIES.items():
-            rec.log(e, rr.SeriesLines(names=[label]), static=True, strict=True)
+        for e, series in SCALAR_ENTITIES.items():
+            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=SERIES_COLORS[:len(series)]),
+                    static=True, strict=True)
         rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.08], colors=[[230, 120, 20]],
                                                                   labels=[f"elastic axis, deflections x"
                                                                           f"{self.display_scale:g}"]),
@@ -309,9 +319,15 @@ class RerunSink:
         rec = self.rec
         idx = [rr.TimeColumn("sim_time", duration=t), rr.TimeColumn("revolution", sequence=self._rev(psi))]
         desc = rr.Scalars.descriptor_scalars()
-        scal = np.asfortranarray(scal)  # contiguous columns
-        for k, e in enumerate(self._entities):
-            col = rr.ComponentColumn(desc, rr.components.ScalarBatch(scal[:, k]))
+        m = len(t)
+        c0 = 0
+        for e, w in zip(self._entities, self._widths):
+            if w == 1:
+                col = rr.ComponentColumn(desc, rr.components.ScalarBatch(np.ascontiguousarray(scal[:, c0])))
+            else:  # w instances a row: one list of w scalars per row
+                col = rr.ComponentColumn(desc, rr.components.ScalarBatch(
+                    np.ascontiguousarray(scal[:, c0:c0 + w]).reshape(-1)), lengths=np.full(m, w, dtype=np.int32))
+            c0 += w
             rec.send_columns(e, indexes=idx, columns=[col], strict=True)
         self.n_sent += len(t)
 
@@ -344,6 +360,14 @@ class RerunSink:
             col = rr.ComponentColumn(desc, rr.components.LineStrip3DBatch(_strips_array(p)))
             self.rec.send_columns(e, indexes=sidx, columns=[col], strict=True)
         self.n_strips += m
+
+
+def strip_stations(K: int, points: int) -> np.ndarray:
+    """The indexes (into RunInfo.xbar, K stations) of a strip's points: ``points`` of them spread evenly from the
+    root to the tip, both included (all K when points >= K)."""
+    if points >= K:
+        return np.arange(K)
+    return np.unique(np.rint(np.linspace(0.0, K - 1, points)).astype(np.int64))
 
 
 def _strips_array(pts: np.ndarray):
