@@ -258,9 +258,28 @@ def resolve_blade_path(ref: str, relative_to: Path | None = None) -> Path:
 
 
 def load_blade(path: str | Path) -> Blade:
-    """Read and validate a blade file (TOML). Raises InputError naming the file, field and rule."""
+    """Read and validate a blade file (TOML). Raises InputError naming the file, field and rule.
+
+    A file read before and unchanged since (same size and modification time) gives the same (immutable) Blade
+    again without parsing: sweeps read one blade file for every point."""
+    key = None
+    try:
+        st = Path(path).stat()
+        key = (str(path), st.st_size, st.st_mtime_ns)
+    except OSError:
+        pass  # read_toml reports it
+    if key is not None and key in _BLADES:
+        return _BLADES[key]
     data, _ = read_toml(path)
-    return blade_from_dict(data, str(path))
+    blade = blade_from_dict(data, str(path))
+    if key is not None:
+        if len(_BLADES) > 32:
+            _BLADES.clear()
+        _BLADES[key] = blade
+    return blade
+
+
+_BLADES: dict = {}  # (path as given, size, mtime) -> Blade, see load_blade
 
 
 def uniform_blade(length: float, mass: float, EI_flap: float, EI_lag: float | None = None, GJ: float = 1.0,

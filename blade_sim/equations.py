@@ -239,6 +239,67 @@ def _aero_forces(psi, q, u, nl, kd):
     return F
 
 
+def _section_rigid(p, kd, VmB, dx, dy, dz, Ux, Uy, Uz, cp, alpha, H, taylor, Om, sth, cth):
+    """Rigid-blade quantities at aero point p (A1): the axial air velocity V_x, U_T0, U_P0 and sin/cos of the total
+    pitch theta_GS + theta0(x)."""
+    r = kd.ra[p]
+    Vm = VmB * _shear(r, cp, alpha, H, taylor)
+    Vx = Vm * dx + Ux
+    UT0 = Vm * dy + Uy - Om * r
+    UP0 = Vm * dz + Uz
+    s_th = sth * kd.ctw[p] + cth * kd.stw[p]  # sin(theta_GS + theta0), cos(...)
+    c_th = cth * kd.ctw[p] - sth * kd.stw[p]
+    return Vx, UT0, UP0, s_th, c_th
+
+
+def _section_elastic(q, p, kd, N, l, Om, sb, Vx):
+    """The elastic parts of the section velocities dU_T, dU_P and the elastic twist phi at aero point p (A1):
+    linear and homogeneous in the state q."""
+    w = 0.0
+    dw = 0.0
+    wdot = 0.0
+    v = 0.0
+    dv = 0.0
+    vdot = 0.0
+    ph = 0.0
+    for j in range(N):
+        w += q[j] * kd.eta[j, p]
+        dw += q[j] * kd.deta[j, p]
+        wdot += q[3 * N + j] * kd.eta[j, p]
+        v += q[N + j] * kd.gam[j, p]
+        dv += q[N + j] * kd.dgam[j, p]
+        vdot += q[4 * N + j] * kd.gam[j, p]
+        ph += q[2 * N + j] * kd.phs[j, p]
+    w *= l
+    dw *= l
+    wdot *= Om * l
+    v *= -l
+    dv *= -l
+    vdot *= -Om * l
+    dUT = -vdot + Om * sb * w - dv * Vx
+    dUP = -wdot - Om * sb * v - dw * Vx
+    return dUT, dUP, ph
+
+
+def _project(F, k, py, pz, qx, p, kd, N, l):
+    """Add the virtual work of the section loads p_y, p_z, q_x at aero point p on the modes to column k of F
+    (F[:, k]; the generalized forces, Gauss weight and normalization D included)."""
+    wp = kd.wa[p] / kd.sc[_S_D]
+    for j in range(N):
+        F[j, k] += l * wp * pz * kd.eta[j, p]
+        F[N + j, k] -= l * wp * py * kd.gam[j, p]
+        F[2 * N + j, k] += wp * qx * kd.phs[j, p]
+
+
+def _aero_setup(psi, u, kd):
+    """Per-azimuth scalars of the aerodynamic quadrature."""
+    sc = kd.sc
+    VmB, dx, dy, dz, Ux, Uy, Uz = _inflow(psi, u, sc, kd.gust)
+    th = u[_U_THETA]
+    return (VmB, dx, dy, dz, Ux, Uy, Uz, math.cos(psi), u[_U_ALPHA], sc[_S_H], sc[_S_TAYLOR], math.sin(th),
+            math.cos(th), sc[_S_RHO] * sc[_S_A], sc[_S_RHO] * sc[_S_CD0])
+
+
 def _aero_forces_loop(psi, q, u, nl, kd):
     """The same as _aero_forces point by point (no temporaries), for the compiled kernel."""
     sc = kd.sc
@@ -246,56 +307,58 @@ def _aero_forces_loop(psi, q, u, nl, kd):
     l = sc[_S_L]
     Om = sc[_S_OMEGA]
     sb = math.sin(sc[_S_BETA])
-    cp = math.cos(psi)
-    VmB, dx, dy, dz, Ux, Uy, Uz = _inflow(psi, u, sc, kd.gust)
-    alpha = u[_U_ALPHA]
-    th = u[_U_THETA]
-    sth = math.sin(th)
-    cth = math.cos(th)
-    H = sc[_S_H]
-    taylor = sc[_S_TAYLOR]
-    rhoa = sc[_S_RHO] * sc[_S_A]
-    rhocd = sc[_S_RHO] * sc[_S_CD0]
-    F = np.zeros(3 * N)
+    VmB, dx, dy, dz, Ux, Uy, Uz, cp, alpha, H, taylor, sth, cth, rhoa, rhocd = _aero_setup(psi, u, kd)
+    F = np.zeros((3 * N, 1))
     for p in range(kd.xa.shape[0]):
-        w = 0.0
-        dw = 0.0
-        wdot = 0.0
-        v = 0.0
-        dv = 0.0
-        vdot = 0.0
-        ph = 0.0
-        for j in range(N):
-            w += q[j] * kd.eta[j, p]
-            dw += q[j] * kd.deta[j, p]
-            wdot += q[3 * N + j] * kd.eta[j, p]
-            v += q[N + j] * kd.gam[j, p]
-            dv += q[N + j] * kd.dgam[j, p]
-            vdot += q[4 * N + j] * kd.gam[j, p]
-            ph += q[2 * N + j] * kd.phs[j, p]
-        w *= l
-        dw *= l
-        wdot *= Om * l
-        v *= -l
-        dv *= -l
-        vdot *= -Om * l
-        r = kd.ra[p]
-        Vm = VmB * _shear(r, cp, alpha, H, taylor)
-        Vx = Vm * dx + Ux
-        UT0 = Vm * dy + Uy - Om * r
-        UP0 = Vm * dz + Uz
-        dUT = -vdot + Om * sb * w - dv * Vx
-        dUP = -wdot - Om * sb * v - dw * Vx
-        s_th = sth * kd.ctw[p] + cth * kd.stw[p]  # sin(theta_GS + theta0), cos(...)
-        c_th = cth * kd.ctw[p] - sth * kd.stw[p]
-        py, pz, qx = _strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, rhoa * kd.ba[p],
-                            rhocd * kd.ba[p], kd.xA[p], nl)
-        wp = kd.wa[p] / sc[_S_D]
-        for j in range(N):
-            F[j] += l * wp * pz * kd.eta[j, p]
-            F[N + j] -= l * wp * py * kd.gam[j, p]
-            F[2 * N + j] += wp * qx * kd.phs[j, p]
-    return F
+        Vx, UT0, UP0, s_th, c_th = _section_rigid(p, kd, VmB, dx, dy, dz, Ux, Uy, Uz, cp, alpha, H, taylor, Om,
+                                                  sth, cth)
+        dUT, dUP, ph = _section_elastic(q, p, kd, N, l, Om, sb, Vx)
+        py, pz, qx = _strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, rhoa * kd.ba[p], rhocd * kd.ba[p], kd.xA[p], nl)
+        _project(F, 0, py, pz, qx, p, kd, N, l)
+    return F[:, 0]
+
+
+def _aero_jacobian_loop(psi, q, u, nl, kd, J):
+    """The generalized aerodynamic forces (3N,) at q, and their Jacobian d/dq into J (3N, 6N), point by point.
+
+    The section loads are quadratic in (dU_T, dU_P) and linear in phi (``blade_sim.aero.strip``), so their
+    gradient is exact by central differences of ``strip`` with unit steps; dU_T, dU_P, phi are linear in q, so
+    their derivative along state k is ``_section_elastic`` of the unit state e_k. No derivative is written by hand.
+    """
+    sc = kd.sc
+    N = int(sc[_S_N])
+    n = 6 * N
+    l = sc[_S_L]
+    Om = sc[_S_OMEGA]
+    sb = math.sin(sc[_S_BETA])
+    VmB, dx, dy, dz, Ux, Uy, Uz, cp, alpha, H, taylor, sth, cth, rhoa, rhocd = _aero_setup(psi, u, kd)
+    F = np.zeros((3 * N, 1))
+    e = np.zeros(n)
+    for p in range(kd.xa.shape[0]):
+        Vx, UT0, UP0, s_th, c_th = _section_rigid(p, kd, VmB, dx, dy, dz, Ux, Uy, Uz, cp, alpha, H, taylor, Om,
+                                                  sth, cth)
+        dUT, dUP, ph = _section_elastic(q, p, kd, N, l, Om, sb, Vx)
+        kL = rhoa * kd.ba[p]
+        kD = rhocd * kd.ba[p]
+        xA = kd.xA[p]
+        py, pz, qx = _strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+        _project(F, 0, py, pz, qx, p, kd, N, l)
+        a1, a2, a3 = _strip(UT0, UP0, dUT + 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+        b1, b2, b3 = _strip(UT0, UP0, dUT - 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+        gT1, gT2, gT3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        a1, a2, a3 = _strip(UT0, UP0, dUT, dUP + 1.0, ph, s_th, c_th, kL, kD, xA, nl)
+        b1, b2, b3 = _strip(UT0, UP0, dUT, dUP - 1.0, ph, s_th, c_th, kL, kD, xA, nl)
+        gP1, gP2, gP3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        a1, a2, a3 = _strip(UT0, UP0, dUT, dUP, ph + 1.0, s_th, c_th, kL, kD, xA, nl)
+        gF1, gF2, gF3 = a1 - py, a2 - pz, a3 - qx
+        for k in range(n):
+            e[k] = 1.0
+            cT, cP, cF = _section_elastic(e, p, kd, N, l, Om, sb, Vx)
+            e[k] = 0.0
+            if cT != 0.0 or cP != 0.0 or cF != 0.0:
+                _project(J, k, gT1 * cT + gP1 * cP + gF1 * cF, gT2 * cT + gP2 * cP + gF2 * cF,
+                         gT3 * cT + gP3 * cP + gF3 * cF, p, kd, N, l)
+    return F[:, 0]
 
 
 def _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd):
@@ -326,14 +389,10 @@ def _structural_forces_loop(x, xd, c2t, s2t, ax, ay, az, nl, kd):
     return F
 
 
-def _kernel(psi, q, u, nl, kd):
-    """F(x, x', psi) -> q' for the state q; ``nl`` = 1.0 keeps the quadratic terms, 0.0 drops them (linear system).
-
-    See the module docstring for every term.
-    """
+def _fields(psi, u, kd):
+    """cos 2theta_GS, sin 2theta_GS and the field accelerations (gravity g X and -a_hub) per unit mass in the blade
+    frame, normalized by Omega^2 l: (c2t, s2t, a_x, a_y, a_z)."""
     sc = kd.sc
-    N = int(sc[_S_N])
-    n3 = 3 * N
     l = sc[_S_L]
     Om = sc[_S_OMEGA]
     cb = math.cos(sc[_S_BETA])
@@ -341,14 +400,24 @@ def _kernel(psi, q, u, nl, kd):
     cp = math.cos(psi)
     sp = math.sin(psi)
     th = u[_U_THETA]
-    # field accelerations (gravity g X and -a_hub) per unit mass in the blade frame, normalized by Omega^2 l
     g = sc[_S_G]  # g / (Omega^2 l), 0 without gravity
     afa = u[_U_AFA] / (Om * Om * l)
     ass = u[_U_ASS] / (Om * Om * l)
     ax = g * cp * cb - ass * sp * cb - afa * sb
     ay = -g * sp - ass * cp
     az = -g * cp * sb + ass * sp * sb - afa * cb
-    F = _structural_forces(q[:n3], q[n3:], math.cos(2.0 * th), math.sin(2.0 * th), ax, ay, az, nl, kd)
+    return math.cos(2.0 * th), math.sin(2.0 * th), ax, ay, az
+
+
+def _kernel(psi, q, u, nl, kd):
+    """F(x, x', psi) -> q' for the state q; ``nl`` = 1.0 keeps the quadratic terms, 0.0 drops them (linear system).
+
+    See the module docstring for every term.
+    """
+    sc = kd.sc
+    n3 = 3 * int(sc[_S_N])
+    c2t, s2t, ax, ay, az = _fields(psi, u, kd)
+    F = _structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
     if sc[_S_AERO] != 0.0:
         F = F + _aero_forces(psi, q, u, nl, kd)
     out = np.empty(2 * n3)
@@ -356,6 +425,60 @@ def _kernel(psi, q, u, nl, kd):
         out[i] = q[n3 + i]
         out[n3 + i] = kd.Minv[i] * F[i]
     return out
+
+
+def _kernel_jac(psi, q, u, nl, kd, J):
+    """q' = F(q) as ``_kernel``, and its Jacobian d(q')/dq (6N x 6N) into J: L(psi) when nl = 0, L + dN/dq(q) when
+    nl = 1 (Eqs. 26 and 32). Exact: the structural part by central differences of ``_structural_forces`` with unit
+    steps (it is quadratic), the aerodynamic part by ``_aero_jacobian``."""
+    sc = kd.sc
+    n3 = 3 * int(sc[_S_N])
+    n = 2 * n3
+    c2t, s2t, ax, ay, az = _fields(psi, u, kd)
+    x = q[:n3].copy()
+    xd = q[n3:].copy()
+    F = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
+    Ja = np.zeros((n3, n))
+    for k in range(n3):
+        x[k] += 1.0
+        fp = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
+        x[k] -= 2.0
+        fm = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
+        x[k] += 1.0
+        xd[k] += 1.0
+        gp = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
+        xd[k] -= 2.0
+        gm = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
+        xd[k] += 1.0
+        for i in range(n3):
+            Ja[i, k] = 0.5 * (fp[i] - fm[i])
+            Ja[i, n3 + k] = 0.5 * (gp[i] - gm[i])
+    if sc[_S_AERO] != 0.0:
+        F = F + _aero_jacobian(psi, q, u, nl, kd, Ja)
+    out = np.empty(n)
+    for i in range(n3):
+        out[i] = q[n3 + i]
+        out[n3 + i] = kd.Minv[i] * F[i]
+        for k in range(n):
+            J[i, k] = 1.0 if k == n3 + i else 0.0
+            J[n3 + i, k] = kd.Minv[i] * Ja[i, k]
+    return out
+
+
+def _aero_jacobian_numpy(psi, q, u, nl, kd, J):
+    """Generalized aerodynamic forces and their Jacobian (added into J) by exact central differences of the numpy
+    quadrature (the path without numba)."""
+    n = q.shape[0]
+    e = np.zeros(n)
+    for k in range(n):
+        e[k] = 1.0
+        J[:, k] += 0.5 * (_aero_forces(psi, q + e, u, nl, kd) - _aero_forces(psi, q - e, u, nl, kd))
+        e[k] = 0.0
+    return _aero_forces(psi, q, u, nl, kd)
+
+
+# rebound to the point-by-point _aero_jacobian_loop in the compiled kernel
+_aero_jacobian = _aero_jacobian_numpy
 
 
 def with_globals(f, **names):
@@ -377,18 +500,27 @@ try:  # the same physics, compiled where numba is present: the per-point functio
     _shear_jit = _inl(_shear)
     _strip_jit = _inl(_strip)
     _aero_loads_jit = _jit(with_globals(_aero_loads, _inflow=_inflow_jit, _shear=_shear_jit, _strip=_strip_jit))
-    _aero_forces_loop_jit = _inl(with_globals(_aero_forces_loop, _inflow=_inflow_jit, _shear=_shear_jit,
-                                              _strip=_strip_jit))
+    _point = dict(_inflow=_inflow_jit, _shear=_shear_jit, _strip=_strip_jit)
+    _point["_section_rigid"] = _inl(with_globals(_section_rigid, **_point))
+    _point["_section_elastic"] = _inl(_section_elastic)
+    _point["_project"] = _inl(_project)
+    _point["_aero_setup"] = _inl(with_globals(_aero_setup, **_point))
+    _aero_forces_loop_jit = _inl(with_globals(_aero_forces_loop, **_point))
+    _aero_jacobian_loop_jit = _inl(with_globals(_aero_jacobian_loop, **_point))
     _structural_loop_jit = _inl(_structural_forces_loop)
-    _kernel_inline = _inl(with_globals(_kernel, _aero_forces=_aero_forces_loop_jit,
-                                       _structural_forces=_structural_loop_jit))
-    _kernel_jit = _jit(with_globals(_kernel, _aero_forces=_aero_forces_loop_jit,
-                                    _structural_forces=_structural_loop_jit))
+    _fields_jit = _inl(_fields)
+    _compiled = dict(_aero_forces=_aero_forces_loop_jit, _structural_forces=_structural_loop_jit,
+                     _fields=_fields_jit, _aero_jacobian=_aero_jacobian_loop_jit)
+    _kernel_inline = _inl(with_globals(_kernel, **_compiled))
+    _kernel_jit = _jit(with_globals(_kernel, **_compiled))
+    _kernel_jac_inline = _inl(with_globals(_kernel_jac, **_compiled))
+    _kernel_jac_jit = _jit(with_globals(_kernel_jac, **_compiled))
     KERNEL_BACKEND = "numba"
 except ImportError:  # pragma: no cover - exercised on hosts without numba
     numba = None
     _aero_loads_jit = _aero_loads
     _kernel_jit = _kernel_inline = _kernel
+    _kernel_jac_jit = _kernel_jac_inline = _kernel_jac
     KERNEL_BACKEND = "python"
 
 

@@ -18,10 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equations import _U_T, BladeModel, Inputs, _kernel, _kernel_inline, numba, with_globals
+from .equations import (_S_SHA, _S_SHW, _U_T, BladeModel, Inputs, _kernel, _kernel_inline, _kernel_jac,
+                        _kernel_jac_inline, numba, with_globals)
 from .errors import InputError
 
-__all__ = ["PeriodicSolution", "monodromy", "periodic_solution"]
+__all__ = ["PeriodicSolution", "monodromy", "periodic_solution", "Fundamental", "fundamental", "floquet_pair",
+           "MAGNUS_STEPS"]
+
+MAGNUS_STEPS = 32  # default Magnus steps per revolution (see floquet_pair)
 
 
 @dataclass(frozen=True)
@@ -171,3 +175,267 @@ def fundamental(model: BladeModel, inputs: Inputs, q0: np.ndarray | None = None,
     qe, P, tr = f(float(psi0), psi0 / model.Omega, 2 * math.pi / n_steps, int(n_steps), u, model.data, q0,
                   1 if linearized else 0, np.eye(n), orbit)
     return Fundamental(Phi=P, q_end=qe, trace_integral=float(tr), n_steps=int(n_steps), psi0=float(psi0))
+
+
+# --- Magnus integrator: the monodromy matrices of the linear and linearized systems with few, exact-exponential steps
+
+def _mesh(psi0: float, n_steps: int, model: BladeModel) -> np.ndarray:
+    """Step boundaries over [psi0, psi0 + 2 pi]: with a tower shadow, breakpoints at its edges +-psi_w (where the
+    wind is only once differentiable) and steps three times finer inside the sector; uniform otherwise."""
+    sc = model.data.sc
+    two_pi = 2.0 * math.pi
+    if sc[_S_SHA] == 0.0:
+        return psi0 + two_pi * np.arange(n_steps + 1) / n_steps
+    w = float(sc[_S_SHW])
+    frac = min(0.75, 3.0 * 2.0 * w / (3.0 * 2.0 * w + two_pi - 2.0 * w))  # share of the steps inside the sector
+    n_in = max(2, int(round(frac * n_steps)))
+    n_out = max(2, n_steps - n_in)
+    pts = [psi0, psi0 + two_pi]
+    for c in (-w, w):
+        x = c + two_pi * math.ceil((psi0 - c) / two_pi)
+        if psi0 + 1e-12 < x < psi0 + two_pi - 1e-12:
+            pts.append(x)
+    pts.sort()
+    out = [pts[0]]
+    for a, b in zip(pts[:-1], pts[1:]):
+        mid = 0.5 * (a + b)
+        inside = abs(math.atan2(math.sin(mid), math.cos(mid))) < w
+        hmax = 2.0 * w / n_in if inside else (two_pi - 2.0 * w) / n_out
+        k = max(1, math.ceil((b - a) / hmax - 1e-9))
+        out += list(a + (b - a) * np.arange(1, k + 1) / k)
+    return np.array(out)
+
+
+def _mm(A, B):
+    """A @ B for small dense matrices (loops: no BLAS call overhead for a 6 x 6 in the compiled integrator)."""
+    n, m, p = A.shape[0], A.shape[1], B.shape[1]
+    C = np.zeros((n, p))
+    for i in range(n):
+        for k in range(m):
+            a = A[i, k]
+            if a != 0.0:
+                for j in range(p):
+                    C[i, j] += a * B[k, j]
+    return C
+
+
+def _expm(M):
+    """exp(M) of a small dense matrix: diagonal balancing by powers of 2, scaling and squaring, and the Taylor
+    polynomial of degree 12 for ||X||_1 <= 1/2 (truncation below 2e-14 of ||exp(X)||) in Paterson-Stockmeyer form
+    (six products)."""
+    n = M.shape[0]
+    d = np.ones(n)
+    X = M.copy()
+    for _ in range(3):  # balance row and column norms (Parlett-Reinsch, powers of 2: no rounding)
+        for i in range(n):
+            c = 0.0
+            r = 0.0
+            for j in range(n):
+                if j != i:
+                    c += abs(X[j, i])
+                    r += abs(X[i, j])
+            if c > 0.0 and r > 0.0:
+                f = 1.0
+                while c < r / 4.0:
+                    c *= 2.0
+                    r /= 2.0
+                    f *= 2.0
+                while c > r * 4.0:
+                    c /= 2.0
+                    r *= 2.0
+                    f /= 2.0
+                if f != 1.0:
+                    d[i] *= f
+                    for j in range(n):
+                        X[i, j] /= f
+                        X[j, i] *= f
+    nrm = 0.0
+    for j in range(n):
+        c = 0.0
+        for i in range(n):
+            c += abs(X[i, j])
+        nrm = max(nrm, c)
+    s = 0
+    while nrm > 0.5:
+        nrm *= 0.5
+        s += 1
+    X *= 0.5 ** s
+    X2 = _mm(X, X)
+    X3 = _mm(X2, X)
+    X4 = _mm(X3, X)
+    I = np.eye(n)
+    f = np.empty(13)  # 1 / k!
+    f[0] = 1.0
+    for k in range(1, 13):
+        f[k] = f[k - 1] / k
+    E = f[12] * I  # sum_k X^k / k! = B0 + X4 (B1 + X4 (B2 + X4 B3)), B_j = sum_i f[4j + i] X^i, B3 = f[12] I
+    for j in range(2, -1, -1):
+        E = f[4 * j] * I + f[4 * j + 1] * X + f[4 * j + 2] * X2 + f[4 * j + 3] * X3 + _mm(X4, E)
+    for _ in range(s):
+        E = _mm(E, E)
+    for i in range(n):  # undo the balancing: exp(M) = D exp(D^-1 M D) D^-1
+        for j in range(n):
+            E[i, j] *= d[i] / d[j]
+    return E
+
+
+_C1 = 0.5 - math.sqrt(3.0) / 6.0  # Gauss-Legendre nodes on [0, 1]
+_C2 = 0.5 + math.sqrt(3.0) / 6.0
+
+
+def _omega(A1, A2, tau, h):
+    """Fourth-order Magnus exponent over [0, tau] of A(s) linear through A1 = A(c1 h), A2 = A(c2 h): with
+    A(s) = a + b s, Omega = a tau + b tau^2 / 2 - tau^3 / 12 [a, b] (tau = h: the classical two-point Gauss form)."""
+    b = (A2 - A1) / ((_C2 - _C1) * h)
+    a = A1 - _C1 * h * b
+    return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * (_mm(a, b) - _mm(b, a))
+
+
+def _magnus_linear(mesh, t0, u, kd):
+    """One revolution of the linear system q' = Z + L q (Eq. 25) in the augmented form y = [q, 1], y' = [[L, Z],
+    [0, 0]] y, by fourth-order Magnus steps on the mesh. Returns the augmented monodromy (n + 1, n + 1) (Phi of
+    Eq. 26 and the forced response from rest q_p(2 pi) in its last column), the propagators of every step from its
+    start to its two Gauss points and to its end, (steps, 3, n + 1, n + 1), and int tr L dpsi (Gauss rule)."""
+    n = 6 * int(kd.sc[0])
+    Om = kd.sc[2]
+    ns = mesh.shape[0] - 1
+    M = np.eye(n + 1)
+    sub = np.empty((ns, 3, n + 1, n + 1))
+    A1 = np.zeros((n + 1, n + 1))
+    A2 = np.zeros((n + 1, n + 1))
+    L = np.empty((n, n))
+    zero = np.zeros(n)
+    uk = u.copy()
+    trace = 0.0
+    for k in range(ns):
+        a = mesh[k]
+        h = mesh[k + 1] - a
+        for g in range(2):
+            ps = a + (_C1 if g == 0 else _C2) * h
+            uk[_U_T] = t0 + (ps - mesh[0]) / Om
+            z = _kernel_jac(ps, zero, uk, 0.0, kd, L)
+            A = A1 if g == 0 else A2
+            for i in range(n):
+                A[i, n] = z[i]
+                trace += 0.5 * h * L[i, i]
+                for j in range(n):
+                    A[i, j] = L[i, j]
+        sub[k, 0] = _expm(_omega(A1, A2, _C1 * h, h))
+        sub[k, 1] = _expm(_omega(A1, A2, _C2 * h, h))
+        sub[k, 2] = _expm(_omega(A1, A2, h, h))
+        M = _mm(sub[k, 2], M)
+    return M, sub, trace
+
+
+def _magnus_linearized(mesh, t0, u, kd, y0, sub, orbit):
+    """One revolution of the system linearized about the periodic orbit (Eqs. 30-34), A = L + dN/dq(q*(psi)), by
+    fourth-order Magnus steps on the mesh. The orbit at the Gauss points comes from the linear system's step
+    propagators ``sub`` applied to the augmented state y0 = [q0, 1] (Eq. 29's orbit), or, when ``orbit`` has rows,
+    from it ((steps, 2, n): a recorded trajectory at the Gauss points). Returns Phi (n, n), int tr A dpsi, and
+    the orbit's states at the step starts (steps, n) when it was integrated."""
+    n = 6 * int(kd.sc[0])
+    Om = kd.sc[2]
+    ns = mesh.shape[0] - 1
+    Phi = np.eye(n)
+    A1 = np.empty((n, n))
+    A2 = np.empty((n, n))
+    uk = u.copy()
+    trace = 0.0
+    y = y0.copy()
+    starts = np.empty((ns, n))
+    given = orbit.shape[0] > 0
+    for k in range(ns):
+        a = mesh[k]
+        h = mesh[k + 1] - a
+        starts[k] = y[:n]
+        for g in range(2):
+            ps = a + (_C1 if g == 0 else _C2) * h
+            uk[_U_T] = t0 + (ps - mesh[0]) / Om
+            qg = orbit[k, g].copy() if given else np.dot(sub[k, g], y)[:n]
+            _kernel_jac(ps, qg, uk, 1.0, kd, A1 if g == 0 else A2)
+        for i in range(n):
+            trace += 0.5 * h * (A1[i, i] + A2[i, i])
+        Phi = _mm(_expm(_omega(A1, A2, h, h)), Phi)
+        if not given:
+            y = np.dot(sub[k, 2], y)
+    return Phi, trace, starts
+
+
+if numba is not None:
+    _mm_jit = numba.njit(cache=True)(_mm)
+    _expm_jit = numba.njit(cache=True)(with_globals(_expm, _mm=_mm_jit))
+    _omega_jit = numba.njit(cache=True)(with_globals(_omega, _mm=_mm_jit))
+    _mg = dict(_kernel_jac=_kernel_jac_inline, _expm=_expm_jit, _omega=_omega_jit, _mm=_mm_jit)
+    _magnus_linear_jit = numba.njit(cache=True)(with_globals(_magnus_linear, **_mg))
+    _magnus_linearized_jit = numba.njit(cache=True)(with_globals(_magnus_linearized, **_mg))
+else:  # pragma: no cover
+    _magnus_linear_jit = _magnus_linear
+    _magnus_linearized_jit = _magnus_linearized
+
+
+@dataclass(frozen=True)
+class FloquetPair:
+    """The two monodromy matrices of one operating point (Magnus steps, see ``floquet_pair``).
+
+    Phi_L: linear system (Eq. 26); q_p: forced response from rest after one revolution; q0: the periodic solution's
+    initial state (Eq. 29); Phi_N: linearized about that periodic solution (Eq. 34), None when not asked;
+    trace_L, trace_N: int tr A dpsi (Liouville); residual: |(I - Phi_L) q0 - q_p| / |q_p| of the solve;
+    mesh: the step boundaries (rad); orbit: the periodic solution at the step starts (steps, 6N)."""
+
+    Phi_L: np.ndarray
+    q_p: np.ndarray
+    q0: np.ndarray
+    Phi_N: np.ndarray | None
+    trace_L: float
+    trace_N: float
+    residual: float
+    mesh: np.ndarray
+    orbit: np.ndarray | None
+    multipliers_L: np.ndarray
+
+
+def floquet_pair(model: BladeModel, inputs: Inputs, *, linearized: bool = True, psi0: float = 0.0,
+                 n_steps: int = MAGNUS_STEPS, min_distance: float = 1e-6) -> FloquetPair:
+    """Monodromy of the linear system, its periodic solution (Eqs. 26-29) and the monodromy of the system
+    linearized about it (Eqs. 30-34), one revolution from psi0, by fourth-order Magnus steps (exponentials of
+    the Gauss-point Jacobians: exact for constant coefficients, so the 29.6/rev torsion needs no small steps).
+
+    n_steps: steps per revolution, three times finer inside the tower-shadow sector (48 resolve the exponents of
+    the Mod-0 blade to about 1e-8 and the periodic orbit to about 1e-3 of its range; ``stability(check_steps=True)``
+    measures it). Raises InputError when a multiplier of Phi_L is within ``min_distance`` of 1."""
+    n = model.n_states
+    if not (isinstance(n_steps, (int, np.integer)) and 4 <= n_steps <= 100000):
+        raise InputError("floquet_pair", "n_steps", f"must be an integer in [4, 100000], got {n_steps!r}")
+    mesh = _mesh(float(psi0), int(n_steps), model)
+    u = inputs.vector(psi0 / model.Omega)
+    lin = _magnus_linear_jit if model.jit else _magnus_linear
+    M, sub, trL = lin(mesh, psi0 / model.Omega, u, model.data)
+    Phi = M[:n, :n].copy()
+    qp = M[:n, n].copy()
+    lam = np.linalg.eigvals(Phi)
+    dmin = float(np.min(np.abs(1.0 - lam)))
+    if dmin < min_distance:
+        raise InputError("floquet", "multipliers", f"a Floquet multiplier of the linear system is within {dmin:.2e} "
+                         "of 1 (per-rev crossing): Eq. 27 has no unique periodic solution")
+    q0 = np.linalg.solve(np.eye(n) - Phi, qp)
+    res = float(np.max(np.abs((np.eye(n) - Phi) @ q0 - qp)) / max(np.max(np.abs(qp)), 1e-300))
+    PhiN, trN, orbit = None, math.nan, None
+    if linearized:
+        f = _magnus_linearized_jit if model.jit else _magnus_linearized
+        PhiN, trN, orbit = f(mesh, psi0 / model.Omega, u, model.data, np.append(q0, 1.0), sub, np.empty((0, 2, n)))
+    return FloquetPair(Phi_L=Phi, q_p=qp, q0=q0, Phi_N=PhiN, trace_L=float(trL), trace_N=float(trN), residual=res,
+                       mesh=mesh, orbit=orbit, multipliers_L=lam)
+
+
+def linearized_along(model: BladeModel, inputs: Inputs, orbit, *, psi0: float = 0.0, n_steps: int = MAGNUS_STEPS):
+    """Monodromy of the system linearized along a given orbit (a callable psi -> states (len(psi), 6N), periodic),
+    by the Magnus steps of ``floquet_pair``. Returns (Phi, int tr A dpsi)."""
+    n = model.n_states
+    mesh = _mesh(float(psi0), int(n_steps), model)
+    h = np.diff(mesh)
+    pts = np.stack([mesh[:-1] + _C1 * h, mesh[:-1] + _C2 * h], axis=1)
+    Q = np.ascontiguousarray(np.asarray(orbit(pts.ravel()), dtype=float).reshape(len(h), 2, n))
+    u = inputs.vector(psi0 / model.Omega)
+    f = _magnus_linearized_jit if model.jit else _magnus_linearized
+    Phi, tr, _ = f(mesh, psi0 / model.Omega, u, model.data, np.zeros(n + 1), np.empty((0, 3, n + 1, n + 1)), Q)
+    return Phi, float(tr)

@@ -223,6 +223,41 @@ def _groups(groups, n: int):
     return out
 
 
+def _sinkhorn(P, iters, tol):
+    """Row and column scales r, s of the Sinkhorn-Knopp iteration on P (see _balance); returns r."""
+    floor = 1e-300
+    n, m = P.shape
+    r = np.ones(n)
+    s = np.ones(m)
+    s_new = np.empty(m)
+    for _ in range(iters):
+        for i in range(n):
+            r[i] = 1.0 / max(np.dot(P[i], s), floor)
+        lg = 0.0
+        for j in range(m):
+            s_new[j] = 1.0 / max(np.dot(P[:, j], r), floor)
+            lg += math.log(s_new[j])
+        g = math.exp(lg / m)  # keep the scales bounded (only ratios matter)
+        change = 0.0
+        for j in range(m):
+            s_new[j] /= g
+            change = max(change, abs(s_new[j] / s[j] - 1.0))
+            s[j] = s_new[j]
+        if change < tol:
+            break
+    for i in range(n):
+        r[i] = 1.0 / max(np.dot(P[i], s), floor)
+    return r
+
+
+try:  # the iteration is a few hundred tiny steps: compiled where numba is present (1e-3 of the numpy time)
+    import numba as _numba
+
+    _sinkhorn = _numba.njit(cache=True)(_sinkhorn)
+except ImportError:  # pragma: no cover
+    pass
+
+
 def _balance(V: np.ndarray, iters: int = 500, tol: float = 1e-10) -> np.ndarray:
     """State scale d (n,) such that |diag(d) V diag(s)|^2 has equal row and column sums (Sinkhorn-Knopp).
 
@@ -232,20 +267,8 @@ def _balance(V: np.ndarray, iters: int = 500, tol: float = 1e-10) -> np.ndarray:
     that moves only small participations, not the labels.
     """
     P = np.abs(V) ** 2
-    P = P / np.max(P)
-    floor = 1e-300
-    r = np.ones(P.shape[0])
-    s = np.ones(P.shape[1])
-    for _ in range(iters):
-        r = 1.0 / np.maximum(P @ s, floor)
-        s_new = 1.0 / np.maximum(P.T @ r, floor)
-        g = math.exp(np.mean(np.log(s_new)))  # keep the scales bounded (only ratios matter)
-        s_new /= g
-        done = np.max(np.abs(s_new / s - 1.0)) < tol
-        s = s_new
-        if done:
-            break
-    r = 1.0 / np.maximum(P @ s, floor)
+    P = np.ascontiguousarray(P / np.max(P))
+    r = _sinkhorn(P, iters, tol)
     return np.sqrt(r / np.max(r))
 
 

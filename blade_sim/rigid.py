@@ -90,6 +90,62 @@ class RigidRotor:
                                 t.lift_slope, t.Cd0)
         return py, pz, angle_of_attack(self.UT, UP, th)
 
+    def _induction(self, V0, theta_GS):
+        """Axial induction a = nu / V0 of uniform momentum theory at each pitch in theta_GS (array), in closed form.
+
+        With sin(alpha_e) for alpha_e (``blade_sim.aero``) p_z is linear in U_P = (V0 - nu) cos(beta_p), so the
+        rotor thrust is affine in a: T(a) = T0 + T1 a (two evaluations of the loads give T0, T1 exactly), and
+        T(a) = C_T(a) (1/2) rho A V0^2 is a quadratic on each piece of C_T (momentum theory to 0.4, Buhl beyond):
+        the smallest root in [0, 1]. Returns (a, flag) with flag 0 normal, 1 no thrust into the wind (a = 0),
+        2 clamped at 1 (more thrust than momentum theory with Buhl's continuation carries)."""
+        t = self.turbine
+        th = np.asarray(theta_GS, dtype=float)[..., None] + self.twist
+        sth, cth = np.sin(th), np.cos(th)
+        B, cb, w = t.n_blades, self.cb, self.w
+        thrust = lambda UP: B * cb * (strip_loads(self.UT, UP, self.UT, UP, 0.0, sth, cth, self.b, 0.0, t.rho,  # noqa: E731
+                                                  t.lift_slope, t.Cd0)[1] @ w)
+        T0 = thrust(V0 * cb)
+        T1 = thrust(0.0) - T0
+        k = 0.5 * t.rho * self.area * V0**2
+        res = lambda a: T0 + T1 * a - k * np.where(a <= INDUCTION_WARN, 4.0 * a * (1.0 - a),  # noqa: E731
+                                                    8.0 / 9.0 + (4.0 - 40.0 / 9.0) * a + (50.0 / 9.0 - 4.0) * a * a)
+        best = np.full(np.shape(T0), np.inf)
+        # pieces: (c2, c1, c0) of k C_T(a) - T(a) = 0 and their a-ranges
+        for c2, c1, c0, lo, hi in ((-4.0 * k, 4.0 * k - T1, -T0, 0.0, INDUCTION_WARN),
+                                   ((50.0 / 9.0 - 4.0) * k, (4.0 - 40.0 / 9.0) * k - T1, 8.0 / 9.0 * k - T0,
+                                    INDUCTION_WARN, 1.0)):
+            disc = np.maximum(c1 * c1 - 4.0 * c2 * c0, 0.0)
+            sq = np.sqrt(disc)
+            for sgn in (-1.0, 1.0):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    # numerically stable roots of c2 a^2 + c1 a + c0
+                    qq = -0.5 * (c1 + sgn * np.where(c1 >= 0, 1.0, -1.0) * sq)
+                    r = np.where(sgn > 0, np.where(qq != 0, c0 / qq, np.inf), qq / c2)
+                ok = np.isfinite(r) & (r >= lo - 1e-12) & (r <= hi + 1e-12)
+                best = np.where(ok & (r < best), np.clip(r, 0.0, 1.0), best)
+        flag = np.zeros(np.shape(T0), dtype=int)
+        none = res(np.zeros_like(best)) <= 0
+        clamp = ~none & (res(np.ones_like(best)) > 0)
+        best = np.where(none, 0.0, np.where(clamp | ~np.isfinite(best), 1.0, best))
+        flag = np.where(none, 1, np.where(clamp, 2, 0))
+        return best, flag
+
+    def power_curve(self, V0: float, theta_GS, induced: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Shaft power (W, all blades) and induced velocity (m/s) at V0 for every pitch in the array theta_GS, at
+        once (no warnings; ``point`` warns)."""
+        t = self.turbine
+        th_GS = np.asarray(theta_GS, dtype=float)
+        if induced and V0 > 0:
+            a, _ = self._induction(V0, th_GS)
+        else:
+            a = np.zeros(th_GS.shape)
+        nu = a * V0
+        th = th_GS[..., None] + self.twist
+        UP = ((V0 - nu) * self.cb)[..., None] * np.ones_like(self.UT)
+        py, _, _ = strip_loads(self.UT, UP, self.UT, UP, 0.0, np.sin(th), np.cos(th), self.b, 0.0, t.rho,
+                               t.lift_slope, t.Cd0)
+        return t.n_blades * t.Omega * ((py * self.r) @ self.w), nu
+
     def point(self, V0: float, theta_GS: float = 0.0, induced: bool = True) -> "RigidRotorPoint":
         """Power, thrust and induced velocity at wind speed V0 (m/s) and collective pitch theta_GS (rad)."""
         t = self.turbine
@@ -101,14 +157,12 @@ class RigidRotor:
 
         nu = 0.0
         if induced and V0 > 0:
-            if residual(0.0) <= 0:
-                a_ind = 0.0  # no thrust into the wind: no induced velocity from momentum theory
-            elif residual(1.0) > 0:
-                a_ind = 1.0
+            a_ind, flag = (float(v) for v in self._induction(V0, theta_GS))
+            if flag == 2:
                 warnings.warn(f"V0 = {V0:.4g} m/s: the rotor thrust exceeds what momentum theory with Buhl's "
                               "correction can carry (axial induction clamped at 1)", RuntimeWarning, stacklevel=2)
-            else:
-                a_ind = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-13)
+            elif flag == 0 and abs(residual(a_ind)) > 1e-9 * max(abs(residual(0.0)), 1.0):
+                a_ind = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-13)  # not affine: solve numerically
             if a_ind > INDUCTION_WARN:
                 warnings.warn(f"V0 = {V0:.4g} m/s: axial induction {a_ind:.3f} exceeds {INDUCTION_WARN}, beyond "
                               "momentum theory's validity (Buhl's empirical thrust used)", RuntimeWarning,

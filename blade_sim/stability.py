@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .equations import BladeModel, Inputs
-from .equilibrium import fundamental, periodic_solution
+from .equilibrium import MAGNUS_STEPS, floquet_pair, fundamental, linearized_along, periodic_solution
 from .errors import InputError
 from .floquet import FloquetResult, floquet
 
@@ -46,9 +46,10 @@ def mode_groups(model: BladeModel) -> tuple[dict[str, list[int]], dict[str, floa
 @dataclass(frozen=True)
 class StabilityResult:
     """Stability at one operating point. ``linear`` / ``linearized``: FloquetResult of Phi_L / Phi_N (exponents in
-    units of Omega). q0: the periodic solution's state at psi = 0; periodic_residual: |q(2 pi) - q0| on the
-    linear system; step_error: max change of zeta when the RK4 steps were halved (when measured);
-    n_steps: RK4 steps per revolution; notes: warnings issued."""
+    units of Omega). q0: the periodic solution's state at psi = 0; periodic_residual: with method "rk4",
+    |q(2 pi) - q0| of the orbit integrated once more; with "magnus", |(I - Phi) q0 - q_p| / |q_p| of Eq. 29's
+    solve; step_error: max change of zeta when the steps were halved (when measured); n_steps: steps per
+    revolution of ``method``; notes: warnings issued."""
 
     inputs: Inputs
     q0: np.ndarray
@@ -58,6 +59,7 @@ class StabilityResult:
     n_steps: int
     step_error: float | None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    method: str = "magnus"
 
     def zeta(self, label: str, kind: str = "linear") -> float:
         """The largest real part among the exponents labelled ``label`` (e.g. "lag 1")."""
@@ -77,7 +79,7 @@ class StabilityResult:
         out = {"theta_GS_deg": math.degrees(self.inputs.theta_GS), "V0": self.inputs.V0,
                "zeta_linear": {lab: self.zeta(lab, "linear") for lab in labels},
                "min_distance_to_one": float(self.linear.min_distance_to_one),
-               "periodic_residual": self.periodic_residual, "n_steps": self.n_steps,
+               "periodic_residual": self.periodic_residual, "n_steps": self.n_steps, "method": self.method,
                "liouville_error_linear": self.linear.liouville_error, "notes": list(self.notes)}
         if self.linearized is not None:
             out["zeta_linearized"] = {lab: self.zeta(lab, "linearized") for lab in labels}
@@ -92,45 +94,60 @@ def _floquet(model: BladeModel, F) -> FloquetResult:
     return floquet(F.Phi, 2 * math.pi, trace_integral=F.trace_integral, frequency_hint=hints, groups=groups)
 
 
-def stability(model: BladeModel, inputs: Inputs, *, linearized: bool = True, n_steps: int = 1440,
-              check_steps: bool = False, min_distance: float = 1e-6) -> StabilityResult:
+def stability(model: BladeModel, inputs: Inputs, *, linearized: bool = True, n_steps: int | None = None,
+              check_steps: bool = False, min_distance: float = 1e-6, method: str = "magnus") -> StabilityResult:
     """Linear and linearized Floquet stability at the operating point ``inputs`` (its nu already set).
 
-    n_steps: RK4 steps per revolution (1440 resolve the 29.6/rev torsion mode's zeta to about 1e-5);
-    check_steps: repeat with twice the steps and report the change of zeta as ``step_error``.
+    method: "magnus" (default: fourth-order Magnus steps, ``blade_sim.equilibrium.floquet_pair``; n_steps per
+    revolution, default 48, resolve the Mod-0 exponents to about 1e-8) or "rk4" (the classical RK4 fundamental
+    matrix, the independent reference; n_steps default 1440, which resolve the 29.6/rev torsion mode's zeta to about
+    1e-5). check_steps: repeat with twice the steps and report the largest change of zeta as ``step_error``.
     """
+    if method not in ("magnus", "rk4"):
+        raise InputError("stability", "method", f"must be 'magnus' or 'rk4', got {method!r}")
+    if n_steps is None:
+        n_steps = MAGNUS_STEPS if method == "magnus" else 1440
     notes = []
-    ps = periodic_solution(model, inputs, n_steps=n_steps, min_distance=min_distance)  # Eqs. 26-29
-    lin = floquet(ps.Phi, 2 * math.pi, trace_integral=ps.trace_integral, frequency_hint=mode_groups(model)[1],
-                  groups=mode_groups(model)[0])
-    q0 = ps.q0
+    groups, hints = mode_groups(model)
+    if method == "magnus":
+        fp = floquet_pair(model, inputs, linearized=linearized, n_steps=n_steps, min_distance=min_distance)
+        Phi_L, tr_L, q0, resid = fp.Phi_L, fp.trace_L, fp.q0, fp.residual
+    else:
+        ps = periodic_solution(model, inputs, n_steps=n_steps, min_distance=min_distance)  # Eqs. 26-29
+        Phi_L, tr_L, q0, resid = ps.Phi, ps.trace_integral, ps.q0, ps.residual
+    lin = floquet(Phi_L, 2 * math.pi, trace_integral=tr_L, frequency_hint=hints, groups=groups)
     if np.max(lin.zeta) > 0:
         msg = (f"the linear system is unstable (zeta = {np.max(lin.zeta):.4g} in {lin.labels[int(np.argmax(lin.zeta))]}):"
                " its periodic solution exists but has no practical meaning")
         notes.append(msg)
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
-    FN = fundamental(model, inputs, q0, linearized=True, n_steps=n_steps) if linearized else None
-    resid = ps.residual
-    nl = _floquet(model, FN) if FN is not None else None
+    nl = None
+    if linearized:
+        if method == "magnus":
+            Phi_N, tr_N = fp.Phi_N, fp.trace_N
+        else:
+            FN = fundamental(model, inputs, q0, linearized=True, n_steps=n_steps)
+            Phi_N, tr_N = FN.Phi, FN.trace_integral
+        nl = floquet(Phi_N, 2 * math.pi, trace_integral=tr_N, frequency_hint=hints, groups=groups)
     step_error = None
     if check_steps:
         fine = stability(model, inputs, linearized=linearized, n_steps=2 * n_steps, check_steps=False,
-                         min_distance=min_distance)
+                         min_distance=min_distance, method=method)
         step_error = float(np.max(np.abs(np.sort(fine.linear.zeta) - np.sort(lin.zeta))))
         if nl is not None:
             step_error = max(step_error, float(np.max(np.abs(np.sort(fine.linearized.zeta) - np.sort(nl.zeta)))))
     return StabilityResult(inputs=inputs, q0=q0, periodic_residual=resid, linear=lin, linearized=nl,
-                           n_steps=n_steps, step_error=step_error, notes=tuple(notes))
+                           n_steps=n_steps, step_error=step_error, notes=tuple(notes), method=method)
 
 
 def stability_along(model: BladeModel, inputs: Inputs, psi: np.ndarray, states: np.ndarray, *,
-                    n_steps: int = 1440) -> FloquetResult:
+                    n_steps: int = MAGNUS_STEPS) -> FloquetResult:
     """Floquet exponents of the model linearized along a recorded periodic trajectory (the paper's Eqs. 30-34
     with a measured or simulated orbit in place of Eq. 27's).
 
     psi: azimuths (rad) covering one revolution, increasing, psi[-1] - psi[0] = 2 pi (closed orbit; the last
     state is the first one again, within the recording's periodicity); states: (len(psi), 6N). The orbit is
-    interpolated by a periodic cubic spline to the RK4 stage azimuths.
+    interpolated by a periodic cubic spline to the Gauss points of the Magnus steps (n_steps per revolution).
     """
     import scipy.interpolate
 
@@ -146,6 +163,6 @@ def stability_along(model: BladeModel, inputs: Inputs, psi: np.ndarray, states: 
     Qp = Q.copy()
     Qp[-1] = Q[0]  # close the orbit exactly for the periodic spline
     spl = scipy.interpolate.CubicSpline(psi, Qp, bc_type="periodic")
-    grid = psi[0] + np.arange(2 * n_steps + 1) * (math.pi / n_steps)
-    F = fundamental(model, inputs, linearized=True, psi0=float(psi[0]), n_steps=n_steps, orbit=spl(grid))
-    return _floquet(model, F)
+    Phi, tr = linearized_along(model, inputs, spl, psi0=float(psi[0]), n_steps=n_steps)
+    groups, hints = mode_groups(model)
+    return floquet(Phi, 2 * math.pi, trace_integral=tr, frequency_hint=hints, groups=groups)

@@ -15,7 +15,9 @@ any other key as "table.key".
 from __future__ import annotations
 
 import concurrent.futures as cf
+import json
 import math
+import time
 import os
 import sys
 import tomllib
@@ -27,7 +29,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["SweepResult", "sweep", "parse_sweep", "scenario_with", "analyze_point", "SWEEP_NAMES",
+__all__ = ["SweepResult", "sweep", "parse_sweep", "scenario_with", "analyze_point", "analyze_points", "SWEEP_NAMES",
            "CROSSING_WARN"]
 
 CROSSING_WARN = 0.05  # min |1 - Lambda| below which a point is flagged as near a per-rev crossing
@@ -75,9 +77,32 @@ def scenario_with(text: str, source: str, name: str, value):
     return scenario_from_dict(data, source, text, Path(source).parent)
 
 
+def _model_key(text: str, name: str, value) -> str:
+    """What the equations of a sweep point depend on: the scenario without its operating values (a V0, pitch or
+    inclination sweep shares one model)."""
+    data = tomllib.loads(text)
+    table, key, drops = _locate(name)
+    t = data.setdefault(table, {})
+    if isinstance(t, dict):
+        for d in drops:
+            t.pop(d, None)
+        t[key] = value
+    data.pop("operating", None)
+    return json.dumps(data, sort_keys=True, default=str)
+
+
+def analyze_points(text: str, source: str, name: str, values, trimmed: bool = False, linearized: bool = True,
+                   n_steps: int | None = None) -> list[dict]:
+    """``analyze_point`` for several values in one task (one worker call): points that differ only in operating
+    values share the model (its modes and modal matrices are built once)."""
+    models: dict = {}
+    return [analyze_point(text, source, name, v, trimmed, linearized, n_steps, _models=models) for v in values]
+
+
 def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool = False,
-                  linearized: bool = True, n_steps: int = 1440) -> dict:
-    """Stability of one sweep point as plain numbers (picklable; safe to run on any worker)."""
+                  linearized: bool = True, n_steps: int | None = None, *, _models: dict | None = None) -> dict:
+    """Stability of one sweep point as plain numbers (picklable; safe to run on any worker). n_steps: Magnus steps
+    per revolution (``blade_sim.stability``; None: its default)."""
     from .equations import build_model
     from .stability import stability
     from .trim import trim
@@ -87,7 +112,15 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
            "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "trim": "untrimmed", "notes": []}
     inputs = sc.inputs
     if trimmed:
-        tp = trim(sc.blade, sc.inputs.V0, turbine=sc.turbine)
+        rotor = None
+        if _models is not None:  # the rigid rotor depends on the blade, precone and turbine only
+            rk = ("rigid", _model_key(text, name, float(value)))
+            rotor = _models.get(rk)
+            if rotor is None:
+                from .rigid import RigidRotor
+
+                rotor = _models[rk] = RigidRotor(sc.blade, sc.turbine)
+        tp = trim(sc.blade, sc.inputs.V0, turbine=sc.turbine, rotor=rotor)
         row["trim"] = tp.status
         row["max_power_kW"] = tp.max_power / 1e3
         if tp.status != "trimmed":
@@ -97,7 +130,12 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
 
         inputs = replace(inputs, theta_GS=tp.theta_GS)
         row["theta_GS_deg"] = math.degrees(tp.theta_GS)
-    model = build_model(sc.blade, sc.options, sc.turbine)
+    key = _model_key(text, name, float(value)) if _models is not None else None
+    model = _models.get(key) if key is not None else None
+    if model is None:
+        model = build_model(sc.blade, sc.options, sc.turbine)
+        if key is not None:
+            _models[key] = model
     pt = model.operating_point(inputs.V0, inputs.theta_GS, inputs.inclination, sc.induced == "momentum")
     from dataclasses import replace
 
@@ -207,29 +245,63 @@ def parse_sweep(spec: str) -> tuple[str, np.ndarray]:
 
 
 def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized: bool = True,
-          executor: cf.Executor | None = None, progress: bool = True, n_steps: int = 1440) -> SweepResult:
-    """Stability at each value of ``name`` (scenario units) for the scenario file at ``scenario_path``."""
+          executor: cf.Executor | None = None, progress: bool = True, n_steps: int | None = None,
+          chunk: int | None = None) -> SweepResult:
+    """Stability at each value of ``name`` (scenario units) for the scenario file at ``scenario_path``.
+
+    executor: any ``concurrent.futures`` executor; the points go to it in chunks (``analyze_points``: a chunk
+    shares its model), ``chunk`` points each (default: the points split evenly, four chunks per worker of a
+    process pool, one point per task otherwise). None: the first point runs here, timed; when the rest would take
+    longer than a process pool's start-up (about ``POOL_STARTUP`` s), they run on a process pool over the
+    machine's cores, otherwise here too (a 100-point V0 sweep takes a fraction of a second in one process).
+    n_steps: Magnus steps per revolution (``blade_sim.stability``)."""
     text = Path(scenario_path).read_text()
     source = str(scenario_path)
     values = [float(v) for v in np.atleast_1d(values)]
     for v in values:  # validate every point before starting workers: bad values fail at once, with their name
         scenario_with(text, source, name, v)
+    rows: list = [None] * len(values)
+    show = progress and sys.stderr.isatty()
+    state = {"done": 0}
+
+    def tick(k):
+        state["done"] += k
+        if show:
+            d = state["done"]
+            sys.stderr.write(f"\rsweep {name}: {d}/{len(values)} [{'#' * (30 * d // len(values)):<30s}]")
+            sys.stderr.flush()
+
+    todo = list(range(len(values)))
     own = executor is None
+    models: dict = {}
     if own:
-        n_workers = min(len(values), os.cpu_count() or 1)
-        executor = cf.ProcessPoolExecutor(max_workers=n_workers) if n_workers > 1 else _Serial()
+        t = time.perf_counter()
+        rows[0] = analyze_point(text, source, name, values[0], trimmed, linearized, n_steps, _models=models)
+        per_point = time.perf_counter() - t
+        tick(1)
+        todo = todo[1:]
+        n_workers = min(len(todo), os.cpu_count() or 1)
+        if n_workers > 1 and per_point * len(todo) > POOL_STARTUP:
+            executor = cf.ProcessPoolExecutor(max_workers=n_workers)
+        else:
+            executor = _Serial()
+            chunk = 1
+            for i in todo:  # here, sharing the first point's model
+                rows[i] = analyze_point(text, source, name, values[i], trimmed, linearized, n_steps, _models=models)
+                tick(1)
+            todo = []
     try:
-        futs = {executor.submit(analyze_point, text, source, name, v, trimmed, linearized, n_steps): i
-                for i, v in enumerate(values)}
-        rows = [None] * len(values)
-        done = 0
-        show = progress and sys.stderr.isatty()
-        for f in cf.as_completed(futs):
-            rows[futs[f]] = f.result()
-            done += 1
-            if show:
-                sys.stderr.write(f"\rsweep {name}: {done}/{len(values)} [{'#' * (30 * done // len(values)):<30s}]")
-                sys.stderr.flush()
+        if todo:
+            if chunk is None:
+                workers = getattr(executor, "_max_workers", None)
+                chunk = max(1, math.ceil(len(todo) / (4 * workers))) if workers else 1
+            parts = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
+            futs = {executor.submit(analyze_points, text, source, name, [values[i] for i in part], trimmed,
+                                    linearized, n_steps): part for part in parts}
+            for f in cf.as_completed(futs):
+                for i, r in zip(futs[f], f.result()):
+                    rows[i] = r
+                tick(len(futs[f]))
         if show:
             sys.stderr.write("\n")
     finally:
@@ -240,6 +312,9 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
             if n.startswith("near a per-rev crossing"):
                 warnings.warn(f"{name} = {r['value']:g}: {n}", RuntimeWarning, stacklevel=2)
     return SweepResult(name=name, rows=tuple(rows), trimmed=trimmed)
+
+
+POOL_STARTUP = 2.0  # s: start-up of a process pool's workers (interpreter, numpy, scipy, numba cache), measured ~1-2 s
 
 
 class _Serial(cf.Executor):

@@ -17,7 +17,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from .blade import Blade
 from .constants import PAPER, TurbineConstants
@@ -68,23 +67,48 @@ def trim(blade: Blade, V0: float, power: float | None = None, *, turbine: Turbin
         raise InputError("trim", "V0", f"must be a finite wind speed > 0 m/s, got {V0!r}")
     R = rotor or RigidRotor(blade, turbine, precone)
     lo, hi = THETA_RANGE
+    # The power curve on a 1-deg grid of the pitch range, evaluated at once (``RigidRotor.power_curve``); then the
+    # maximum on three zooms of 11 points (to 0.008 deg) refined by the parabola through the best three points, and
+    # the feather-branch root by four zooms of 11 points (a bracket of 1e-4 deg) and linear interpolation in it.
+    curve = lambda th: R.power_curve(V0, th, induced)[0]  # noqa: E731
+    grid = np.linspace(lo, hi, int(round(math.degrees(hi - lo))) + 1)
+    Pg = curve(grid)
+    i = int(np.argmax(Pg))
+    a_, b_ = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    for _ in range(3):
+        fine = np.linspace(a_, b_, 11)
+        Pf = curve(fine)
+        k = int(np.argmax(Pf))
+        a_, b_ = fine[max(k - 1, 0)], fine[min(k + 1, len(fine) - 1)]
+    th_max = float(fine[k])
+    if 0 < k < len(fine) - 1:
+        y0, y1, y2 = Pf[k - 1], Pf[k], Pf[k + 1]
+        den = y0 - 2.0 * y1 + y2
+        if den < 0:
+            th_max += 0.5 * (fine[1] - fine[0]) * (y0 - y2) / den
+    P_max = max(float(curve(np.array([th_max]))[0]), float(Pf[k]))
+    if P_max < target:
+        return TrimPoint(V0, V0 / turbine.tip_speed, target, math.nan, math.nan, "untrimmable", P_max, th_max,
+                         math.nan, induced)
+    if Pg[0] > target:
+        raise InputError("trim", f"V0 = {V0:.4g} m/s", f"power at theta_GS = {math.degrees(lo):.0f} deg already "
+                         f"exceeds {target / 1e3:.1f} kW: outside the feather branch searched")
+    below = np.nonzero((grid < th_max) & (Pg < target))[0]  # the last grid point below the target before the max
+    j = int(below[-1])
+    a_, b_ = float(grid[j]), min(float(grid[j + 1]) if j + 1 < len(grid) else th_max, th_max)
+    for _ in range(4):
+        z = np.linspace(a_, b_, 11)
+        Pz = curve(z) - target
+        up = np.nonzero(Pz >= 0)[0]
+        if up.size == 0 or up[0] == 0:
+            raise InputError("trim", f"V0 = {V0:.4g} m/s", "did not converge: no sign change of the power "
+                             f"residual in [{math.degrees(a_):.6f}, {math.degrees(b_):.6f}] deg")
+        m_ = int(up[0])
+        a_, b_, fa, fb = float(z[m_ - 1]), float(z[m_]), float(Pz[m_ - 1]), float(Pz[m_])
+    th = a_ + (b_ - a_) * (-fa) / (fb - fa)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # beyond-momentum probes of the maximum search
-        P = lambda th: R.point(V0, th, induced).power  # noqa: E731
-        res = scipy.optimize.minimize_scalar(lambda th: -P(th), bounds=(lo, hi), method="bounded",
-                                             options={"xatol": 1e-7})
-        th_max, P_max = float(res.x), float(-res.fun)
-        if P_max < target:
-            return TrimPoint(V0, V0 / turbine.tip_speed, target, math.nan, math.nan, "untrimmable", P_max, th_max,
-                             math.nan, induced)
-        if P(lo) > target:
-            raise InputError("trim", f"V0 = {V0:.4g} m/s", f"power at theta_GS = {math.degrees(lo):.0f} deg already "
-                             f"exceeds {target / 1e3:.1f} kW: outside the feather branch searched")
-        try:
-            th = scipy.optimize.brentq(lambda t: P(t) - target, lo, th_max, xtol=1e-12, rtol=1e-12)
-        except (ValueError, RuntimeError) as e:
-            raise InputError("trim", f"V0 = {V0:.4g} m/s", f"did not converge ({e})") from None
-    pt = R.point(V0, th, induced)
+        warnings.simplefilter("ignore", RuntimeWarning)  # the induction warnings are the operating point's business
+        pt = R.point(V0, th, induced)
     resid = abs(pt.power - target) / target
     if resid > rtol:
         raise InputError("trim", f"V0 = {V0:.4g} m/s", f"did not converge: power residual {resid:.2e} of the target")

@@ -299,3 +299,27 @@ def test_moment_curvature_converges_to_force_summation():
     assert np.all(np.abs(fs[1:] / fs[-1] - 1) < 1e-3)
     assert np.all(np.diff(gap, axis=0) < 0)
     assert gap[-1, 0] < 5e-3 and gap[-1, 1] < 2e-2
+
+
+@pytest.mark.parametrize("n_modes", [1, 3])
+def test_jacobian_kernel_is_exact(n_modes):
+    """_kernel_jac (one pass: strip gradients by exact central differences, projections by the unit states) gives
+    the kernel's q' and the same Jacobian as central differences of whole kernel calls (exact: F is quadratic),
+    compiled and plain, for the linear (L) and the nonlinear system (L + dN/dq)."""
+    from blade_sim.equations import _kernel_jac, _kernel_jac_jit, _kernel_jit
+
+    m = mod0(n_modes=n_modes, shadow_amplitude=0.6)
+    inp = rated(m, theta_GS=-0.2, inclination=0.2, hub_acc_fa=0.3, hub_vel_ss=0.2)
+    rng = np.random.default_rng(3)
+    n = m.n_states
+    for psi in (0.05, 2.0):
+        q = 0.02 * rng.normal(size=n)
+        u = inp.vector(psi / m.Omega)
+        for nl in (0.0, 1.0):
+            ref = m.jacobian(psi, q, inp, linear=(nl == 0.0))
+            f_ref = _kernel_jit(psi, q, u, nl, m.data)
+            for f in (_kernel_jac_jit, _kernel_jac):
+                J = np.full((n, n), np.nan)
+                qd = f(psi, q, u, nl, m.data, J)
+                np.testing.assert_allclose(qd, f_ref, rtol=0, atol=1e-13 * np.abs(f_ref).max())
+                np.testing.assert_allclose(J, ref, rtol=0, atol=1e-12 * np.abs(ref).max())

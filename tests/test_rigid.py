@@ -68,3 +68,34 @@ def test_no_induced_velocity_option():
     b = load_blade(BUILTIN_BLADES["mod0"])
     pt = rigid_rotor(b, 8.0, 0.0, induced=False)
     assert pt.nu == 0.0 and pt.power > rigid_rotor(b, 8.0, 0.0).power
+
+
+def test_closed_form_induction_solves_the_momentum_balance():
+    """The induced velocity from the affine thrust and the quadratic C_T pieces (RigidRotor._induction) is the root of
+    the momentum balance that a bracketing solver finds, at low and high induction (Buhl's branch beyond 0.4) and
+    on the vectorized power curve."""
+    import scipy.optimize
+
+    from blade_sim.rigid import RigidRotor, thrust_coefficient
+
+    blade = load_blade(BUILTIN_BLADES["mod0"])
+    R = RigidRotor(blade, PAPER)
+    B, cb, w = PAPER.n_blades, R.cb, R.w
+    seen_buhl = False
+    for V0 in (3.0, 6.0, 8.0, 14.0):
+        for th in np.radians([-20.0, -5.0, 0.0, 5.0, 12.0]):
+            def residual(a):
+                _, pz, _ = R._loads(V0, a * V0, th)
+                return B * cb * (pz @ w) - thrust_coefficient(a) * 0.5 * PAPER.rho * R.area * V0**2
+
+            a, flag = (float(v) for v in R._induction(V0, th))
+            if flag == 0:
+                ref = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-14)
+                assert a == pytest.approx(ref, abs=1e-11)
+                seen_buhl |= a > 0.4
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                pt = R.point(V0, th)
+            P, nu = R.power_curve(V0, np.array([th, th]))
+            assert P[0] == pytest.approx(pt.power, rel=1e-12) and nu[1] == pytest.approx(pt.nu, abs=1e-12)
+    assert seen_buhl

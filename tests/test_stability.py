@@ -184,3 +184,64 @@ def test_sweep_on_a_dask_cluster_is_identical():
         dask = sweep(DEFAULT, "V0_over_tip_speed", vals, executor=client.get_executor(), progress=False, n_steps=360)
     for lab in local.labels():
         np.testing.assert_array_equal(local.zeta(lab), dask.zeta(lab))
+
+
+def test_expm_against_scipy():
+    import scipy.linalg
+
+    from blade_sim.equilibrium import _expm, _expm_jit
+
+    rng = np.random.default_rng(0)
+    for scale in (1e-3, 0.3, 3.0, 30.0):
+        M = scale * rng.normal(size=(7, 7))
+        M[3:6, :3] *= 30.0  # stiffness rows: badly scaled like the blade's q' = A q
+        E = scipy.linalg.expm(M)
+        for f in (_expm, _expm_jit):
+            np.testing.assert_allclose(f(M), E, rtol=0, atol=2e-12 * np.abs(E).max())
+
+
+def test_magnus_is_exact_for_constant_coefficients():
+    """No gravity, shear, shadow or inclination: L and Z are constant, so the monodromy is expm(2 pi L) and the
+    forced response from rest (int_0^2pi expm(s L) ds) Z, whatever the number of Magnus steps."""
+    import scipy.linalg
+
+    from blade_sim.equilibrium import floquet_pair
+
+    sc = load_scenario(DEFAULT)
+    sc = replace(sc, options=replace(sc.options, gravity=False, shadow_amplitude=0.0))
+    sim = simulator_for(replace(sc, initial="rest"))
+    m = sim.model
+    inp = replace(sim.inputs, shear_exponent=0.0)
+    n = m.n_states
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = m.L(0.0, inp)
+    A[:n, n] = m.Z(0.0, inp)
+    E = scipy.linalg.expm(2 * math.pi * A)
+    for steps in (4, 7, 32):
+        fp = floquet_pair(m, inp, n_steps=steps, linearized=False)
+        np.testing.assert_allclose(fp.Phi_L, E[:n, :n], rtol=0, atol=1e-10 * np.abs(E[:n, :n]).max())
+        np.testing.assert_allclose(fp.q_p, E[:n, n], rtol=0, atol=1e-10 * np.abs(E[:n, n]).max())
+
+
+def test_magnus_and_rk4_agree_on_the_mod0_blade():
+    """The two integrators of the monodromy, independent but for the kernel: exponents to 3e-7 (RK4's own error
+    at 2880 steps, from the 29.6/rev torsion: (omega h)^6 / 144 a step in |Lambda|), periodic solution to 1e-3 of
+    its range, with full tower shadow."""
+    from blade_sim.equilibrium import floquet_pair, periodic_solution
+
+    sc = load_scenario(DEFAULT)
+    sc = replace(sc, options=replace(sc.options, shadow_amplitude=1.0))
+    sim = simulator_for(replace(sc, initial="rest"))
+    m, inp = sim.model, sim.inputs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rk = stability(m, inp, method="rk4", n_steps=2880)
+        mg = stability(m, inp)
+    for a, b in ((rk.linear, mg.linear), (rk.linearized, mg.linearized)):
+        assert a.labels == b.labels
+        np.testing.assert_allclose(b.zeta, a.zeta, rtol=0, atol=3e-7)
+        # RK4's phase error of the torsion, (omega h)^5 / 120 a step, is 4.2e-6 per rev in omega at 2880 steps
+        np.testing.assert_allclose(b.omega, a.omega, rtol=0, atol=6e-6)
+    ps = periodic_solution(m, inp, n_steps=2880)
+    fp = floquet_pair(m, inp, n_steps=64)
+    assert np.max(np.abs(fp.q0 - ps.q0)) < 1e-3 * np.max(np.abs(ps.q0))
