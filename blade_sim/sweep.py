@@ -60,11 +60,14 @@ def _locate(name: str):
     raise InputError("sweep", name, f"unknown parameter (one of {', '.join(SWEEP_NAMES)} or table.key)")
 
 
-def scenario_with(text: str, source: str, name: str, value):
-    """The scenario of ``text`` with parameter ``name`` set to ``value`` (scenario units), validated."""
+def scenario_with(text: str, source: str, name: str, value, data: dict | None = None):
+    """The scenario of ``text`` with parameter ``name`` set to ``value`` (scenario units), validated. ``data``:
+    the parsed ``text`` when the caller has it (copied, not changed)."""
+    import copy
+
     from .scenario import scenario_from_dict
 
-    data = tomllib.loads(text)
+    data = tomllib.loads(text) if data is None else copy.deepcopy(data)
     table, key, drops = _locate(name)
     t = data.setdefault(table, {})
     if not isinstance(t, dict):
@@ -77,18 +80,11 @@ def scenario_with(text: str, source: str, name: str, value):
     return scenario_from_dict(data, source, text, Path(source).parent)
 
 
-def _model_key(text: str, name: str, value) -> str:
-    """What the equations of a sweep point depend on: the scenario without its operating values (a V0, pitch or
+def _model_key(sc) -> tuple:
+    """What the equations of a scenario depend on besides its operating values: the blade file (read once,
+    ``blade_sim.blade.load_blade``) with its precone, the model options and the turbine constants (a V0, pitch or
     inclination sweep shares one model)."""
-    data = tomllib.loads(text)
-    table, key, drops = _locate(name)
-    t = data.setdefault(table, {})
-    if isinstance(t, dict):
-        for d in drops:
-            t.pop(d, None)
-        t[key] = value
-    data.pop("operating", None)
-    return json.dumps(data, sort_keys=True, default=str)
+    return (sc.blade.source, repr(sc.blade.precone), repr(sc.options), repr(sc.turbine))
 
 
 def analyze_points(text: str, source: str, name: str, values, trimmed: bool = False, linearized: bool = True,
@@ -100,21 +96,22 @@ def analyze_points(text: str, source: str, name: str, values, trimmed: bool = Fa
 
 
 def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool = False,
-                  linearized: bool = True, n_steps: int | None = None, *, _models: dict | None = None) -> dict:
+                  linearized: bool = True, n_steps: int | None = None, *, _models: dict | None = None,
+                  _scenario=None) -> dict:
     """Stability of one sweep point as plain numbers (picklable; safe to run on any worker). n_steps: Magnus steps
     per revolution (``blade_sim.stability``; None: its default)."""
     from .equations import build_model
     from .stability import stability
     from .trim import trim
 
-    sc = scenario_with(text, source, name, float(value))
+    sc = _scenario if _scenario is not None else scenario_with(text, source, name, float(value))
     row = {"value": float(value), "V0_over_tip_speed": sc.inputs.V0 / sc.turbine.tip_speed,
            "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "trim": "untrimmed", "notes": []}
     inputs = sc.inputs
     if trimmed:
         rotor = None
         if _models is not None:  # the rigid rotor depends on the blade, precone and turbine only
-            rk = ("rigid", _model_key(text, name, float(value)))
+            rk = ("rigid", _model_key(sc))
             rotor = _models.get(rk)
             if rotor is None:
                 from .rigid import RigidRotor
@@ -130,7 +127,7 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
 
         inputs = replace(inputs, theta_GS=tp.theta_GS)
         row["theta_GS_deg"] = math.degrees(tp.theta_GS)
-    key = _model_key(text, name, float(value)) if _models is not None else None
+    key = _model_key(sc) if _models is not None else None
     model = _models.get(key) if key is not None else None
     if model is None:
         model = build_model(sc.blade, sc.options, sc.turbine)
@@ -251,15 +248,16 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
 
     executor: any ``concurrent.futures`` executor; the points go to it in chunks (``analyze_points``: a chunk
     shares its model), ``chunk`` points each (default: the points split evenly, four chunks per worker of a
-    process pool, one point per task otherwise). None: the first point runs here, timed; when the rest would take
+    process pool, one point per task otherwise). None: the first two points run here, timed; when the rest would take
     longer than a process pool's start-up (about ``POOL_STARTUP`` s), they run on a process pool over the
     machine's cores, otherwise here too (a 100-point V0 sweep takes a fraction of a second in one process).
     n_steps: Magnus steps per revolution (``blade_sim.stability``)."""
     text = Path(scenario_path).read_text()
     source = str(scenario_path)
     values = [float(v) for v in np.atleast_1d(values)]
-    for v in values:  # validate every point before starting workers: bad values fail at once, with their name
-        scenario_with(text, source, name, v)
+    # validate every point before starting workers: bad values fail at once, with their name
+    parsed = tomllib.loads(text)
+    scenarios = [scenario_with(text, source, name, v, parsed) for v in values]
     rows: list = [None] * len(values)
     show = progress and sys.stderr.isatty()
     state = {"done": 0}
@@ -274,12 +272,15 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
     todo = list(range(len(values)))
     own = executor is None
     models: dict = {}
-    if own:
-        t = time.perf_counter()
-        rows[0] = analyze_point(text, source, name, values[0], trimmed, linearized, n_steps, _models=models)
-        per_point = time.perf_counter() - t
-        tick(1)
-        todo = todo[1:]
+    if own:  # the first two points here; the second's time (with the first's model when shared) sets the plan
+        per_point = 0.0
+        for i in todo[:2]:
+            t = time.perf_counter()
+            rows[i] = analyze_point(text, source, name, values[i], trimmed, linearized, n_steps, _models=models,
+                                    _scenario=scenarios[i])
+            per_point = time.perf_counter() - t
+            tick(1)
+        todo = todo[2:]
         n_workers = min(len(todo), os.cpu_count() or 1)
         if n_workers > 1 and per_point * len(todo) > POOL_STARTUP:
             executor = cf.ProcessPoolExecutor(max_workers=n_workers)
@@ -287,7 +288,8 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
             executor = _Serial()
             chunk = 1
             for i in todo:  # here, sharing the first point's model
-                rows[i] = analyze_point(text, source, name, values[i], trimmed, linearized, n_steps, _models=models)
+                rows[i] = analyze_point(text, source, name, values[i], trimmed, linearized, n_steps, _models=models,
+                                        _scenario=scenarios[i])
                 tick(1)
             todo = []
     try:

@@ -65,54 +65,93 @@ def trim(blade: Blade, V0: float, power: float | None = None, *, turbine: Turbin
     target = turbine.design_shaft_power if power is None else float(power)
     if not (math.isfinite(V0) and V0 > 0):
         raise InputError("trim", "V0", f"must be a finite wind speed > 0 m/s, got {V0!r}")
+    if not (math.isfinite(target) and target > 0):
+        raise InputError("trim", "power", f"must be a finite shaft power > 0 W, got {power!r}")
     R = rotor or RigidRotor(blade, turbine, precone)
     lo, hi = THETA_RANGE
-    # The power curve on a 1-deg grid of the pitch range, evaluated at once (``RigidRotor.power_curve``); then the
-    # maximum on three zooms of 11 points (to 0.008 deg) refined by the parabola through the best three points, and
-    # the feather-branch root by four zooms of 11 points (a bracket of 1e-4 deg) and linear interpolation in it.
-    curve = lambda th: R.power_curve(V0, th, induced)[0]  # noqa: E731
+    where = f"V0 = {V0:.4g} m/s"
+    curve = lambda th: R.power_curve(V0, np.asarray(th, dtype=float), induced)[0]  # noqa: E731
+    # 1. the power curve on a 1-deg grid of the pitch range, at once (``RigidRotor.power_curve``)
     grid = np.linspace(lo, hi, int(round(math.degrees(hi - lo))) + 1)
     Pg = curve(grid)
+    if Pg[0] > target:
+        raise InputError("trim", where, f"power at theta_GS = {math.degrees(lo):.0f} deg already exceeds "
+                         f"{target / 1e3:.1f} kW: outside the feather branch searched")
     i = int(np.argmax(Pg))
-    a_, b_ = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    for _ in range(3):
-        fine = np.linspace(a_, b_, 11)
-        Pf = curve(fine)
-        k = int(np.argmax(Pf))
-        a_, b_ = fine[max(k - 1, 0)], fine[min(k + 1, len(fine) - 1)]
-    th_max = float(fine[k])
-    if 0 < k < len(fine) - 1:
-        y0, y1, y2 = Pf[k - 1], Pf[k], Pf[k + 1]
-        den = y0 - 2.0 * y1 + y2
-        if den < 0:
-            th_max += 0.5 * (fine[1] - fine[0]) * (y0 - y2) / den
-    P_max = max(float(curve(np.array([th_max]))[0]), float(Pf[k]))
+    # 2. in one evaluation: 21 points over the two grid cells around the maximum and 21 over the grid cell where
+    # the power crosses the target below it (the feather branch), when that cell is not the maximum's own
+    zmax = np.linspace(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)], 21)
+    cross = np.nonzero((Pg[:i] < target) & (Pg[1:i + 1] >= target))[0]
+    zroot = np.linspace(grid[cross[-1]], grid[cross[-1] + 1], 21) if cross.size else np.empty(0)
+    Pz = curve(np.concatenate([zmax, zroot]))
+    Pmax_z, Proot_z = Pz[:21], Pz[21:]
+    th_max = _vertex(zmax, Pmax_z)
+    if cross.size:
+        th = _inverse_interpolation(zroot, Proot_z - target, where)
+        P_th, P_vertex = curve(np.array([th, th_max]))
+    else:  # no grid point reaches the target: untrimmable, or the crossing is in the maximum's cell
+        P_vertex = float(curve(np.array([th_max]))[0])
+        th, P_th = math.nan, math.nan
+    P_max = max(float(P_vertex), float(np.max(Pmax_z)))
     if P_max < target:
         return TrimPoint(V0, V0 / turbine.tip_speed, target, math.nan, math.nan, "untrimmable", P_max, th_max,
                          math.nan, induced)
-    if Pg[0] > target:
-        raise InputError("trim", f"V0 = {V0:.4g} m/s", f"power at theta_GS = {math.degrees(lo):.0f} deg already "
-                         f"exceeds {target / 1e3:.1f} kW: outside the feather branch searched")
-    below = np.nonzero((grid < th_max) & (Pg < target))[0]  # the last grid point below the target before the max
-    j = int(below[-1])
-    a_, b_ = float(grid[j]), min(float(grid[j + 1]) if j + 1 < len(grid) else th_max, th_max)
-    for _ in range(4):
-        z = np.linspace(a_, b_, 11)
-        Pz = curve(z) - target
-        up = np.nonzero(Pz >= 0)[0]
-        if up.size == 0 or up[0] == 0:
-            raise InputError("trim", f"V0 = {V0:.4g} m/s", "did not converge: no sign change of the power "
-                             f"residual in [{math.degrees(a_):.6f}, {math.degrees(b_):.6f}] deg")
-        m_ = int(up[0])
-        a_, b_, fa, fb = float(z[m_ - 1]), float(z[m_]), float(Pz[m_ - 1]), float(Pz[m_])
-    th = a_ + (b_ - a_) * (-fa) / (fb - fa)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the induction warnings are the operating point's business
-        pt = R.point(V0, th, induced)
-    resid = abs(pt.power - target) / target
-    if resid > rtol:
-        raise InputError("trim", f"V0 = {V0:.4g} m/s", f"did not converge: power residual {resid:.2e} of the target")
-    return TrimPoint(V0, V0 / turbine.tip_speed, target, th, pt.power, "trimmed", P_max, th_max, resid, induced)
+    if not cross.size:  # the crossing lies below the refined maximum, within a grid cell of it
+        a_ = float(grid[max(i - 1, 0)]) if th_max > grid[i] or i == 0 else float(grid[max(i - 2, 0)])
+        z = np.linspace(a_, th_max, 41)
+        th = _inverse_interpolation(z, curve(z) - target, where)
+        P_th = float(curve(np.array([th]))[0])
+    for _ in range(3):  # secant polish where the interpolation was not enough (rarely)
+        if abs(P_th - target) <= rtol * target:
+            break
+        dth = 1e-7
+        slope = (float(curve(np.array([th + dth]))[0]) - P_th) / dth
+        th -= (P_th - target) / slope
+        P_th = float(curve(np.array([th]))[0])
+    resid = abs(P_th - target) / target
+    if not (resid <= rtol):
+        raise InputError("trim", where, f"did not converge: power residual {resid:.2e} of the target")
+    return TrimPoint(V0, V0 / turbine.tip_speed, target, float(th), float(P_th), "trimmed", P_max, th_max, resid,
+                     induced)
+
+
+def _vertex(z: np.ndarray, P: np.ndarray) -> float:
+    """The pitch of the largest power from samples on a uniform grid: the stationary point of the quartic through
+    the best five samples (error of order h^4), or the best sample at the ends of the range."""
+    k = int(np.argmax(P))
+    if k < 2 or k > len(z) - 3:
+        if 0 < k < len(z) - 1:  # near an end: the parabola through three
+            y0, y1, y2 = P[k - 1], P[k], P[k + 1]
+            den = y0 - 2.0 * y1 + y2
+            if den < 0:
+                return float(z[k] + 0.5 * (z[1] - z[0]) * (y0 - y2) / den)
+        return float(z[k])
+    h = z[1] - z[0]
+    c = np.polyfit((z[k - 2:k + 3] - z[k]) / h, P[k - 2:k + 3], 4)
+    roots = np.roots(np.polyder(c))
+    best = [r.real for r in roots if abs(r.imag) < 1e-9 and -1.0 <= r.real <= 1.0]
+    if not best:
+        return float(z[k])
+    r = max(best, key=lambda x: np.polyval(c, x))
+    return float(z[k] + r * h)
+
+
+def _inverse_interpolation(z: np.ndarray, f: np.ndarray, where: str) -> float:
+    """The first sign change of f from below on the grid z: the cubic through four samples around it inverted
+    (z as a cubic in f, error of order h^4), or the secant with fewer samples."""
+    up = np.nonzero(f >= 0)[0]
+    if up.size == 0 or up[0] == 0:
+        raise InputError("trim", where, "did not converge: no sign change of the power residual in "
+                         f"[{math.degrees(z[0]):.6f}, {math.degrees(z[-1]):.6f}] deg")
+    m = int(up[0])
+    lo, hi = max(m - 2, 0), min(m + 2, len(z))
+    fs, zs = f[lo:hi], z[lo:hi]
+    if len(fs) >= 4 and np.all(np.diff(fs) > 0):
+        c = np.polyfit(fs / abs(f[m] - f[m - 1]), zs, len(fs) - 1)
+        th = float(np.polyval(c, 0.0))
+        if z[m - 1] <= th <= z[m]:
+            return th
+    return float(z[m - 1] + (z[m] - z[m - 1]) * (-f[m - 1]) / (f[m] - f[m - 1]))
 
 
 def trim_curve(blade: Blade, V0_bar, power: float | None = None, *, turbine: TurbineConstants = PAPER,

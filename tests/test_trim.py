@@ -51,5 +51,7 @@ def test_untrimmable_below_betz():
 def test_bad_trim_input():
     with pytest.raises(InputError, match="V0"):
         trim(MOD0, -1.0)
-    with pytest.raises(InputError, match="V0 = "):
-        trim(MOD0, 0.3 * PAPER.tip_speed, power=1.0)  # 1 W: below even the most feathered pitch searched
+    with pytest.raises(InputError, match="power"):
+        trim(MOD0, 0.3 * PAPER.tip_speed, power=0.0)
+    with pytest.raises(InputError, match=r"^trim: V0 = 23.88 m/s: did not converge: power residual"):
+        trim(MOD0, 0.3 * PAPER.tip_speed, rtol=1e-30)  # a tolerance below rounding: says where and how far
