@@ -402,7 +402,11 @@ def floquet_pair(model: BladeModel, inputs: Inputs, *, linearized: bool = True, 
 
     n_steps: steps per revolution, three times finer inside the tower-shadow sector (48 resolve the exponents of
     the Mod-0 blade to about 1e-8 and the periodic orbit to about 1e-3 of its range; ``stability(check_steps=True)``
-    measures it). Raises InputError when a multiplier of Phi_L is within ``min_distance`` of 1."""
+    measures it). Raises InputError when a multiplier of Phi_L is within ``min_distance`` of 1.
+
+    The Liouville identity holds here by construction (det exp(Omega) = exp(tr Omega), and tr Omega is the Gauss
+    rule of int tr A): it checks the exponentials and products to rounding, not the step size; the step error is
+    what halving the steps changes (``stability(check_steps=True)``) or the RK4 reference (method "rk4")."""
     n = model.n_states
     if not (isinstance(n_steps, (int, np.integer)) and 4 <= n_steps <= 100000):
         raise InputError("floquet_pair", "n_steps", f"must be an integer in [4, 100000], got {n_steps!r}")

@@ -52,7 +52,7 @@ initial = "{initial}"
 """
 
 
-def _point(kw: dict, trimmed: bool, n_steps: int = 1440) -> dict:
+def _point(kw: dict, trimmed: bool, n_steps: int | None = None) -> dict:
     """Stability of one case (plain numbers); kw are _scenario_text arguments."""
     from .sweep import analyze_point
 
