@@ -232,10 +232,16 @@ def _sinkhorn(P, iters, tol):
     s_new = np.empty(m)
     for _ in range(iters):
         for i in range(n):
-            r[i] = 1.0 / max(np.dot(P[i], s), floor)
+            acc = 0.0
+            for j in range(m):
+                acc += P[i, j] * s[j]
+            r[i] = 1.0 / max(acc, floor)
         lg = 0.0
         for j in range(m):
-            s_new[j] = 1.0 / max(np.dot(P[:, j], r), floor)
+            acc = 0.0
+            for i in range(n):
+                acc += P[i, j] * r[i]
+            s_new[j] = 1.0 / max(acc, floor)
             lg += math.log(s_new[j])
         g = math.exp(lg / m)  # keep the scales bounded (only ratios matter)
         change = 0.0
@@ -246,7 +252,10 @@ def _sinkhorn(P, iters, tol):
         if change < tol:
             break
     for i in range(n):
-        r[i] = 1.0 / max(np.dot(P[i], s), floor)
+        acc = 0.0
+        for j in range(m):
+            acc += P[i, j] * s[j]
+        r[i] = 1.0 / max(acc, floor)
     return r
 
 
