@@ -322,7 +322,8 @@ def _aero_jacobian_loop(psi, q, u, nl, kd, J):
     """The generalized aerodynamic forces (3N,) at q, and their Jacobian d/dq into J (3N, 6N), point by point.
 
     The section loads are quadratic in (dU_T, dU_P) and linear in phi (``blade_sim.aero.strip``), so their
-    gradient is exact by central differences of ``strip`` with unit steps; dU_T, dU_P, phi are linear in q, so
+    gradient is exact by central differences of ``strip`` with unit steps (forward ones for the affine linear
+    loads, nl = 0); dU_T, dU_P, phi are linear in q, so
     their derivative along state k is ``_section_elastic`` of the unit state e_k. No derivative is written by hand.
     """
     sc = kd.sc
@@ -344,11 +345,17 @@ def _aero_jacobian_loop(psi, q, u, nl, kd, J):
         py, pz, qx = _strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
         _project(F, 0, py, pz, qx, p, kd, N, l)
         a1, a2, a3 = _strip(UT0, UP0, dUT + 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
-        b1, b2, b3 = _strip(UT0, UP0, dUT - 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
-        gT1, gT2, gT3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        if nl != 0.0:
+            b1, b2, b3 = _strip(UT0, UP0, dUT - 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+            gT1, gT2, gT3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        else:  # the linear loads are affine: the forward difference is exact
+            gT1, gT2, gT3 = a1 - py, a2 - pz, a3 - qx
         a1, a2, a3 = _strip(UT0, UP0, dUT, dUP + 1.0, ph, s_th, c_th, kL, kD, xA, nl)
-        b1, b2, b3 = _strip(UT0, UP0, dUT, dUP - 1.0, ph, s_th, c_th, kL, kD, xA, nl)
-        gP1, gP2, gP3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        if nl != 0.0:
+            b1, b2, b3 = _strip(UT0, UP0, dUT, dUP - 1.0, ph, s_th, c_th, kL, kD, xA, nl)
+            gP1, gP2, gP3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        else:
+            gP1, gP2, gP3 = a1 - py, a2 - pz, a3 - qx
         a1, a2, a3 = _strip(UT0, UP0, dUT, dUP, ph + 1.0, s_th, c_th, kL, kD, xA, nl)
         gF1, gF2, gF3 = a1 - py, a2 - pz, a3 - qx
         for k in range(n):
