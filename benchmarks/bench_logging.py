@@ -5,36 +5,35 @@ sample for each sink and as a share of the simulation time; target: at most 20 %
 sinks together.
 
 The default scenario (scenarios/mod0_rated.toml, 360 samples a revolution) is run by ``simulate_scenario`` for
-``--revs`` revolutions (default 20) with no sink, with RerunSink only, with McapSink only and with both (files in a
-temporary directory, deleted at the end). Every case runs ``--repeats`` times (default 3), the cases interleaved
-(each repetition runs every case once). The JIT kernels, the recorders' imports and first calls are warmed up
-first.
+``--revs`` revolutions (default 20). The JIT kernels, the recorders' imports and first calls are warmed up first.
+Two measurements, each repeated ``--repeats`` times (default 5; use 7 or more on a shared machine), the cases
+interleaved (each repetition runs every case once):
 
-What is timed: every run gets, after the recorders, a probe sink, opened after theirs and closed after theirs, so
-that the time from its open to its close is the revolution loop (simulation and the recorders' writes) and the
-recorders' close; the recorders' open is timed around their own calls and added. This leaves out what
-simulate_scenario does before the loop, once per run, whatever the sinks (simulator_for, about 25 ms, whose
-variation would swamp the differences) and what it does only with sinks (blade_sim.sinks.run_info: metadata,
-mode shapes; a few ms, printed on its own).
+1. The recorders on their own (the figures the target is checked on): the samples of one run (a revolution per
+   batch, as ``simulate_scenario`` gives them) are recorded once, then written by RerunSink, by McapSink and by
+   both, the way a run calls them (open, a write per revolution, close), into files in a temporary directory;
+   and each case once more without samples (open, close). Per run: the time of the run without samples (rerun's
+   RecordingStream, file sink, blueprint, static entities and its closing; MCAP's header, metadata, summary and
+   footer). Per sample: (time with the samples - time without) / samples: everything the samples cost, the
+   writes and what close() does with them (rerun encodes and writes its chunks on its own threads: close() waits
+   for them). Wall time and CPU time (``time.process_time``: every thread of the process); the target is
+   checked on the larger of the two (rerun's threads run beside the caller on an idle second core and are hidden
+   from the wall clock, not on a busy machine). Without the simulation in between, these differences are steady
+   to a few hundredths of a microsecond, where a difference of two simulation loops is not (below).
+2. In the run (a cross-check): ``simulate_scenario`` with no recorder, with each and with both; every run gets,
+   after the recorders, a probe sink, opened after theirs and closed after theirs, so that the time from its
+   open to its close is the revolution loop (simulation and the recorders' writes) and the recorders' close; the
+   recorders' open is timed around their own calls and added. This leaves out what simulate_scenario does before
+   the loop, once per run, whatever the sinks (simulator_for, about 25 ms) and what it does only with sinks
+   (blade_sim.sinks.run_info: metadata, mode shapes; a few ms, printed on its own). Printed: what the recorders
+   add to the loop, over the run, per-run costs included, as a share of the loop without them; and the time
+   inside their write calls per sample. These are differences of two simulation runs: on a shared machine they
+   scatter by several microseconds a sample.
 
-Printed, per recorder and for both together:
+The simulation's time per sample is its best loop. ``--against US`` also prints the shares against a simulation
+of US microseconds a sample (e.g. a faster simulator's). The file sizes per sample are printed too.
 
-- per sample: (loop with the recorders - loop without - their open + close) / samples: what every sample costs,
-  the writes and the recorders' load on the simulation (caches, rerun's background threads), as a share of the
-  simulation's time per sample (its loop time / samples);
-- per run: open + close, timed around the recorders' calls (RecordingStream, blueprint, static entities and
-  flush for rerun; header, metadata, the last chunk, summary and footer for MCAP), in ms;
-- over the run: both together, as a share of the simulation's loop over the ``--revs`` revolutions;
-- in the writes: the time inside the recorders' write calls alone, per sample;
-- the file size per sample.
-
-Medians over the repetitions (of the differences to the run without recorders of the same repetition); the
-simulation's time is its best run. The target is checked on the cost per sample (what the requirement is about:
-the cost of logging each sample): the larger of "per sample" and "in the writes", since on a shared machine the
-difference of two runs is the noisier figure (a few us a sample with 3 repetitions; use ``--repeats 7`` or more);
-and, for the record, over the run, per-run costs included.
-
-Run: python benchmarks/bench_logging.py [--revs 20] [--repeats 3] [--profile rerun|mcap|both]
+Run: python benchmarks/bench_logging.py [--revs 20] [--repeats 5] [--against US] [--profile rerun|mcap|both]
                                         [--rerun-opt NAME=VALUE ...] [--mcap-opt NAME=VALUE ...]
 (``--profile`` prints the cProfile of one ``--revs`` run with that recorder, sorted by internal time, and exits;
 ``--rerun-opt strip_every=1``, ``--mcap-opt scene_per_rev=36`` etc. measure other settings than the defaults.)
@@ -92,16 +91,17 @@ class Timed:
 
 
 class Probe:
-    """The last sink of a run: the time from its open (after the other sinks' open) to its close (after theirs)."""
+    """The last sink of a run: the time from its open (after the other sinks' open) to its close (after theirs),
+    wall and CPU (``time.process_time``: every thread of the process, rerun's included)."""
 
     def open(self, info):
-        self.t0 = time.perf_counter()
+        self.t0, self.c0 = time.perf_counter(), time.process_time()
 
     def write(self, batch):
         pass
 
     def close(self):
-        self.span = time.perf_counter() - self.t0
+        self.span, self.cpu = time.perf_counter() - self.t0, time.process_time() - self.c0
 
 
 def _sinks(kind: str, d: Path, tag: str):
@@ -117,22 +117,61 @@ def _sinks(kind: str, d: Path, tag: str):
 
 
 def run_once(sc, duration: float, kind: str, d: Path, tag: str) -> dict:
-    """One run: loop time (s, the recorders' open included), samples, file sizes {ext: bytes}, the recorders' open
-    + close and write times (s)."""
+    """One run in the simulation: loop time (s, the recorders' open included; wall), samples, the recorders' write
+    times (s)."""
     timed = [Timed(s) for s in _sinks(kind, d, tag)]
     probe = Probe()
     r = simulate_scenario(sc, duration=duration, progress=False, sinks=(*timed, probe))
+    for f in d.glob(f"run_{tag}.*"):
+        f.unlink()
+    return {"loop": probe.span + sum(s.t_open for s in timed), "n": len(r.t),
+            "write": sum(s.t_write for s in timed)}
+
+
+class Keep:
+    """Keeps the RunInfo and the batches of a run."""
+
+    def open(self, info):
+        self.info, self.batches = info, []
+
+    def write(self, batch):
+        self.batches.append(batch)
+
+    def close(self):
+        pass
+
+
+def record_once(info, batches, kind: str, d: Path, tag: str) -> dict:
+    """The recorders of ``kind`` given info and batches as a run gives them: wall and CPU time (s) from their open
+    to their close, file sizes {ext: bytes}."""
+    sinks = _sinks(kind, d, tag)
+    c0, t0 = time.process_time(), time.perf_counter()
+    for s in sinks:
+        s.open(info)
+    for b in batches:
+        for s in sinks:
+            s.write(b)
+    for s in sinks:
+        s.close()
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sizes = {ext: os.path.getsize(d / f"run_{tag}{ext}") for ext in EXT[kind]}
     for f in d.glob(f"run_{tag}.*"):
         f.unlink()
-    return {"loop": probe.span + sum(s.t_open for s in timed), "n": len(r.t), "sizes": sizes,
-            "oc": sum(s.t_open + s.t_close for s in timed), "write": sum(s.t_write for s in timed)}
+    return {"wall": wall, "cpu": cpu, "sizes": sizes}
 
 
-def measure(sc, revs: int, repeats: int, d: Path) -> list:
-    """[{kind: run}] per repetition, every case once in each, interleaved."""
+def measure(sc, revs: int, repeats: int, d: Path) -> tuple[list, list, int]:
+    """([{kind: recorders on the recorded batches, "empty " + kind: without samples}], [{kind: run in the
+    simulation}], samples) per repetition, every case once in each, interleaved."""
     T = 2 * math.pi / sc.turbine.Omega
-    return [{kind: run_once(sc, revs * T, kind, d, f"{kind}_{rep}") for kind in KINDS} for rep in range(repeats)]
+    keep = Keep()
+    simulate_scenario(sc, duration=revs * T, progress=False, sinks=(keep,))
+    n = sum(len(b) for b in keep.batches)
+    rec = [{**{k: record_once(keep.info, keep.batches, k, d, f"r{k}_{rep}") for k in KINDS[1:]},
+            **{"empty " + k: record_once(keep.info, [], k, d, f"e{k}_{rep}") for k in KINDS[1:]}}
+           for rep in range(repeats)]
+    loops = [{kind: run_once(sc, revs * T, kind, d, f"{kind}_{rep}") for kind in KINDS} for rep in range(repeats)]
+    return rec, loops, n
 
 
 def profile(sc, duration: float, kind: str, d: Path) -> None:
@@ -157,44 +196,63 @@ def run_info_time(sc, repeats: int) -> float:
     return min(ts)
 
 
-def report(sc, reps: list, revs: int, per_rev: int, t_info: float) -> bool:
+def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: float,
+           against: float | None = None) -> bool:
     med = statistics.median
-    n = reps[0]["none"]["n"]
-    sim = min(r["none"]["loop"] for r in reps) / n
+    assert all(r["none"]["n"] == n for r in loops)
+    sim = min(r["none"]["loop"] for r in loops) / n
     print(f"{sc.name} at {360 / per_rev:g} deg output ({per_rev} samples/rev): {revs} revolutions, {n} samples; "
-          f"{len(reps)} repetitions, every case once in each")
+          f"{len(rec)} repetitions, every case once in each (medians [min, max] over the repetitions)")
     for key, label in (("rerun", "RerunSink"), ("mcap", "McapSink")):
         if OPTIONS[key]:
             print(f"  {label} options: " + ", ".join(f"{k}={v!r}" for k, v in OPTIONS[key].items()))
     print(f"  simulation alone: {1e6 * sim:.2f} us/sample (its revolution loop, best run: {1e3 * sim * n:.1f} ms)")
-    print(f"  {'':<10} {'per sample':>19}  {'per run':>8}  {'over the run':>13}  {'in the writes':>16}  file")
-    per, share, writes = {}, {}, {}
+    print("  the recorders on the samples of a run:")
+    print(f"  {'':<10} {'per sample, wall':>33} {'CPU':>9}  {'per run (wall, CPU)':>21}  {'over the run':>12}  file")
+    per, cpu, setup, setup_cpu = {}, {}, {}, {}
     for kind in KINDS[1:]:
-        added = [r[kind]["loop"] - r["none"]["loop"] for r in reps]
-        oc = med(r[kind]["oc"] for r in reps)
-        per[kind] = med((a - r[kind]["oc"]) / n for a, r in zip(added, reps))
-        share[kind] = med(a / r["none"]["loop"] for a, r in zip(added, reps))
-        wr = writes[kind] = med(r[kind]["write"] for r in reps) / n
-        size = ", ".join(f"{ext} {b / n:.0f} B/sample" for ext, b in reps[0][kind]["sizes"].items())
-        print(f"  {LABEL[kind]:<10} {1e6 * per[kind]:+6.2f} us {100 * per[kind] / sim:5.1f} %  "
-              f"{1e3 * oc:5.1f} ms  {100 * share[kind]:+11.1f} %  {1e6 * wr:7.2f} us/sample  {size}")
-    print(f"  (and once per run with sinks, outside them: blade_sim.sinks.run_info {1e3 * t_info:.1f} ms)")
-    # the cost per sample is at least the time in the writes; the loop difference adds the recorders' load on the
-    # simulation, but is the noisier figure (a difference of two runs): the larger of the two is checked
-    both = max(per["both"], writes["both"])
+        pw = [(r[kind]["wall"] - r["empty " + kind]["wall"]) / n for r in rec]
+        pc = [(r[kind]["cpu"] - r["empty " + kind]["cpu"]) / n for r in rec]
+        su = [r["empty " + kind]["wall"] for r in rec]
+        per[kind], cpu[kind], setup[kind] = med(pw), med(pc), med(su)
+        setup_cpu[kind] = med(r["empty " + kind]["cpu"] for r in rec)
+        cost = max(per[kind], cpu[kind])
+        over = (n * cost + max(setup[kind], setup_cpu[kind])) / (n * sim)
+        size = ", ".join(f"{ext} {b / n:.0f} B" for ext, b in rec[0][kind]["sizes"].items())
+        print(f"  {LABEL[kind]:<10} {1e6 * per[kind]:5.2f} us [{1e6 * min(pw):4.2f}, {1e6 * max(pw):4.2f}] "
+              f"{100 * per[kind] / sim:5.1f} %  {1e6 * cpu[kind]:5.2f} us  {1e3 * setup[kind]:5.1f} ms "
+              f"[{1e3 * min(su):4.1f}, {1e3 * max(su):4.1f}] {1e3 * setup_cpu[kind]:4.1f} ms  "
+              f"{100 * over:10.1f} %  {size}/sample")
+    both = max(per["both"], cpu["both"])
+    both_setup = max(setup["both"], setup_cpu["both"])
     ok = both <= TARGET * sim
+    over = (n * both + both_setup) / (n * sim)
     print(f"  target, all sinks together <= {100 * TARGET:.0f} % of the simulation time: per sample "
-          f"{'MET' if ok else 'NOT MET'} ({100 * both / sim:.1f} %: {1e6 * both:.2f} us, the larger of per sample "
-          f"and in the writes, against {1e6 * TARGET * sim:.2f} us); over the {revs}-revolution run, per-run costs "
-          f"included: {100 * share['both']:.1f} % ({'met' if share['both'] <= TARGET else 'not met'})")
+          f"{'MET' if ok else 'NOT MET'} ({100 * both / sim:.1f} %: {1e6 * both:.2f} us, the larger of wall and CPU, "
+          f"against {1e6 * TARGET * sim:.2f} us); over the {revs}-revolution run, per-run costs included: "
+          f"{100 * over:.1f} % ({'met' if over <= TARGET else 'not met'})")
+    if against:
+        t_sim = 1e-6 * against
+        over = (n * both + both_setup) / (n * t_sim)
+        print(f"  against a simulation of {against:g} us/sample: per sample {100 * both / t_sim:.1f} %, over the "
+              f"{revs}-revolution run {100 * over:.1f} % ({1e3 * both_setup:.1f} ms per run included)")
+    print(f"  (and once per run with sinks, outside them: blade_sim.sinks.run_info {1e3 * t_info:.1f} ms)")
+    print("  in the run (cross-check: differences of two simulation runs, noisy on a shared machine):")
+    for kind in KINDS[1:]:
+        sh = [(r[kind]["loop"] - r["none"]["loop"]) / r["none"]["loop"] for r in loops]
+        wr = med(r[kind]["write"] for r in loops) / n
+        print(f"  {LABEL[kind]:<10} adds {100 * med(sh):+5.1f} % [{100 * min(sh):+5.1f}, {100 * max(sh):+5.1f}] to "
+              f"the loop, per-run costs included; {1e6 * wr:5.2f} us/sample in its write calls")
     return ok
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--revs", type=int, default=20, help="revolutions per run (default 20)")
-    ap.add_argument("--repeats", type=int, default=3, help="runs per case (default 3)")
+    ap.add_argument("--repeats", type=int, default=5, help="runs per case (default 5)")
     ap.add_argument("--profile", choices=("rerun", "mcap", "both"), help="print a cProfile of one run and exit")
+    ap.add_argument("--against", type=float, metavar="US",
+                    help="also print the shares against a simulation of US microseconds a sample")
     ap.add_argument("--rerun-opt", action="append", default=[], metavar="NAME=VALUE",
                     help="a RerunSink keyword argument, e.g. strip_every=1 (repeatable)")
     ap.add_argument("--mcap-opt", action="append", default=[], metavar="NAME=VALUE",
@@ -220,8 +278,8 @@ def main(argv=None) -> int:
         if a.profile:
             profile(sc, a.revs * T, a.profile, d)
             return 0
-        reps = measure(sc, a.revs, a.repeats, d)
-    report(sc, reps, a.revs, per_rev, run_info_time(sc, 3))
+        rec, loops, n = measure(sc, a.revs, a.repeats, d)
+    report(sc, rec, loops, n, a.revs, per_rev, run_info_time(sc, 3), a.against)
     return 0
 
 

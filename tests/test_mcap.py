@@ -308,6 +308,33 @@ def test_round_trip(recording):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
 
 
+def test_writes_are_queued_then_written_in_chunks(recording, tmp_path):
+    """write() queues batches until they span buffer_seconds of simulated time (or flush_wall of wall time since
+    the first was queued); then every complete chunk goes to disk at once. flush() and close() write the queue."""
+    _, mem, _ = recording
+    path = tmp_path / "queued.mcap"
+    sink = McapSink(path, buffer_seconds=1e9, flush_wall=1e9)
+    sink.open(mem.info)
+    size0 = path.stat().st_size  # header and metadata
+    for b in mem.batches:
+        sink.write(b)
+    assert path.stat().st_size == size0 and complete_chunks(path) == 0  # all queued
+    sink.flush()
+    assert complete_chunks(path) == 3  # [0, 1), [1, 2), [2, 3) s; the sample at 3 s waits for its window
+    sink.close()
+    assert_same(read_recording(path).batch, _concat(mem.batches), tol=0)
+    # the default: written every buffer_seconds (4 s) of samples; with 0, at every write
+    chunks = []
+    sink = McapSink(tmp_path / "each.mcap", buffer_seconds=0.0)
+    sink.open(mem.info)
+    for b in mem.batches:
+        sink.write(b)
+        chunks.append(complete_chunks(tmp_path / "each.mcap"))
+    sink.close()
+    assert len(mem.batches) == 2 and chunks == [1, 3]  # samples 0-1.5 s: [0, 1) s complete; then up to 3 s
+    assert McapSink(tmp_path / "x.mcap").buffer_seconds == 4.0
+
+
 def test_ctrl_c_still_finishes_the_file(tmp_path):
     sc = load_scenario(DEFAULT)
     path = tmp_path / "int.mcap"
@@ -446,7 +473,7 @@ def test_bad_files_give_one_line_input_errors(recording, tmp_path):
 def test_sink_arguments_are_checked():
     for kw in ({"chunk_seconds": 0.0}, {"batch_seconds": float("nan")}, {"compression": "gzip"},
                {"scene_per_rev": -1}, {"plot_per_rev": 1.5}, {"zstd_level": 99}, {"chunk_bytes": 10},
-               {"scene_points": 1}, {"scene_points": 3.0}):
+               {"scene_points": 1}, {"scene_points": 3.0}, {"buffer_seconds": -1.0}, {"flush_wall": float("inf")}):
         with pytest.raises(InputError):
             McapSink("x.mcap", **kw)
 

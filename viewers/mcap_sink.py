@@ -44,18 +44,23 @@ infinities, signed zeros, subnormals included) reads back bit-identically; in Py
 (``viewers.mcap_reader.decode_f8``). Why: written as decimal JSON text (format 1: %.17g of every float, 0.1 s
 messages, mcap-python's Writer) a sample cost 20-25 us, more than the simulation's own step (13-20 us per 1 deg
 sample on the machine measured): the text formatting, then zstd over twice the bytes, then about 5 us of Python per
-MCAP message. Format 2 costs about 1.5-2 us a sample for the sample channels, compression included, and about 0.5
-us for the display channels at their default rates (``benchmarks/bench_logging.py`` prints the figures).
+MCAP message. Format 2 costs about 1 us a sample, the display channels at their default rates and compression
+included (0.8-1.4 us on a shared 2-core machine; ``benchmarks/bench_logging.py`` prints the figures).
 
-How the cost is kept low (per ``write``, i.e. per revolution of 360 samples, not per sample): the messages of all
-the complete groups of the batch are made at once; with numba (a dependency of blade_sim; without it the numpy
+How the cost is kept low (per ``buffer_seconds`` of samples, not per sample): ``write`` queues its batch (a
+revolution, 360 samples, from simulate_scenario) until the queue spans ``buffer_seconds`` of simulated time (4 s
+by default: every third revolution at 40 rpm) or its first batch waited ``flush_wall`` s of wall time (0.5 s);
+then the messages of all the complete groups of the queue are made at once; with numba (a dependency of blade_sim; without it the numpy
 versions run, taking about 1.7 times as long, and give the same sample messages) one compiled call makes the
-base64 text of all the sample messages (``_encode_samples``), one the scenes (``_render_scene``: the deflected axis
+base64 text of all the sample messages (``_encode_samples``: a table of the 4096 character pairs of 12 bits,
+int64 arithmetic, about 1.5-3 GB/s), one the scenes (``_render_scene``: the deflected axis
 and its text) and one the plot messages (``_render_rows``) as whole MCAP message records; the file is written by
 the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
-them, less its Python per message), the chunks compressed by zstd at level -1 (zstd's first fast level: about a
-third of the time of level 3, zstd's default and mcap-python's, for a file about 30 % larger, still smaller than
-format 1's; ``zstd_level=1`` gives level 3's size in about 60 % of its time). The kernels are compiled once per
+them, less its Python per message), the chunks compressed by zstd at level -7 (``zstd_level``, the fastest level
+that it accepts: zstd's negative levels do not entropy-code literals, so that on the base64 text, most of the
+bytes, they all give about the same size, -7 in about 60 % of the time of -1 and 40 % of level 3, zstd's default
+and mcap-python's, for a file about 30 % larger than level 3's, still smaller than format 1's; ``zstd_level=1``
+gives level 3's size in about 60 % of its time). The kernels are compiled once per
 installation (about 6 s, cached in ``viewers/__pycache__``).
 
 What a Foxglove user sees: the 3D panel draws ``/blade_scene`` (the rotor turning, the blade deflected); the Plot
@@ -67,11 +72,11 @@ numbers at full rate would need a message per sample). The metadata records appe
 Samples per message: the samples of a run are grouped on a grid of ``batch_seconds`` of simulated time (1 s by
 default, the chunk's; message k holds the samples with k * batch_seconds <= t < (k + 1) * batch_seconds, and a
 message never straddles a chunk boundary); a message holds an array per field. The sink buffers the last, still
-open, group across ``write`` calls; ``close`` writes it.
+open, group across ``write`` calls (and the queue, above); ``flush()`` writes the queue, ``close`` writes both.
 
 The display channels are decimated: a SceneUpdate at the first sample of every azimuth sector of 2 pi /
-``scene_per_rev`` (12 by default: every 30 deg, 8 frames per simulated second at 40 rpm; each frame costs about
-5-10 us, so 36 a revolution add about 0.5 us a sample), a ``/plot`` message at the first sample of every sector
+``scene_per_rev`` (12 by default: every 30 deg, 8 frames per simulated second at 40 rpm; each frame of 21 points
+costs about 4 us, its text and its share of the compression, so that 12 a revolution add about 0.15 us a sample), a ``/plot`` message at the first sample of every sector
 of 2 pi / ``plot_per_rev`` (36 by default: every 10 deg); 0 writes none. Their numbers are written as fixed-width
 decimal text, blank-padded on the left (JSON whitespace), so that every message of a channel has the same length:
 the scene's coordinates with 4 decimals (0.1 mm), sec / nsec as integers, the plot's values with 9 decimals
@@ -99,18 +104,21 @@ recording is self-contained: ``read_recording`` rebuilds the RunInfo and the mod
 
 Chunks: zstd (or lz4, or none) compressed, each chunk holding at most ``chunk_seconds`` of simulated time: chunk j
 holds the samples with j * chunk_seconds <= t < (j + 1) * chunk_seconds (messages are cut at these boundaries
-too); the sink closes the chunk in progress before the first message of the next one, and at the end of a
-``write`` when the samples have passed the boundary, and writes it with its message indexes at once, then flushes
-the file, so that a chunk reaches the disk as soon as it is complete; its message_start_time / message_end_time
+too); the sink closes the chunk in progress before the first message of the next one, and when the queued
+samples have passed the boundary, and writes it with its message indexes at once, then flushes the file, so that a
+chunk reaches the disk as soon as the queue holding it is written (within ``buffer_seconds`` of simulated time
+or ``flush_wall`` of wall time after its end; ``buffer_seconds=0`` writes it at the ``write`` that completes it);
+its message_start_time / message_end_time
 differ by less than chunk_seconds. ``chunk_bytes`` (64 MiB) is a byte limit on the uncompressed records, which can
 only make a chunk shorter. The schemas and channels go into the first chunk; the metadata records precede it and
 are flushed at ``open``. Integrity: zstd chunks carry zstd's content checksum (XXH64, checked by every zstd
 decoder; the chunk record's CRC field is 0, "not computed", as the MCAP spec allows), lz4 and uncompressed chunks
 the CRC32 of their records; a damaged chunk ends ``read_recording``'s read of a file without summary.
 
-Interruptions: ``close()`` (which simulate_scenario calls also after Ctrl-C) writes the open group, the summary and
-the footer. A process killed outright leaves the header, the metadata and every complete chunk on disk (no
-summary, no footer); ``read_recording`` then reads up to the last complete chunk.
+Interruptions: ``close()`` (which simulate_scenario calls also after Ctrl-C) writes the queue, the open group, the
+summary and the footer. A process killed outright leaves the header, the metadata and every chunk written so far
+on disk (no summary, no footer: it loses the queue, at most ``buffer_seconds`` of simulated time or ``flush_wall``
+of wall time, and the chunk in progress); ``read_recording`` then reads up to the last complete chunk.
 """
 
 from __future__ import annotations
@@ -121,6 +129,7 @@ import json
 import math
 import struct
 import sys
+import time
 import zlib
 from pathlib import Path
 
@@ -305,19 +314,21 @@ _P10R = 10.0 ** np.arange(19)  # 1e0 .. 1e18
 _LITTLE = sys.byteorder == "little"
 _B64 = np.frombuffer(b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/", dtype=np.uint8)
 _B64 = np.concatenate([_B64, np.stack([np.repeat(_B64, 64), np.tile(_B64, 64)], axis=1).reshape(-1)])
+_B64_PAIRS = (_B64[64::2].astype(np.int64) + 256 * _B64[65::2].astype(np.int64)).astype(np.uint16)
 
 
-def _b64_into(src, i, j, tbl, out, pos) -> int:
+def _b64_into(src, i, j, tbl, pairs, out, pos) -> int:
     """Standard base64 (padded) of src[i:j] into out[pos:]; returns the end position. tbl: the 64 characters, then
-    the 4096 character pairs of every 12 bits (``_B64``)."""
+    the 4096 character pairs of every 12 bits (``_B64``); pairs: those pairs as c0 + 256 c1 (``_B64_PAIRS``: one
+    load a pair; int64 arithmetic throughout, which numba compiles to about twice the speed of uint32's)."""
     while i + 3 <= j:
-        x = (np.uint32(src[i]) << 16) | (np.uint32(src[i + 1]) << 8) | np.uint32(src[i + 2])
-        h = 64 + 2 * (x >> 12)
-        lo = 64 + 2 * (x & 4095)
-        out[pos] = tbl[h]
-        out[pos + 1] = tbl[h + 1]
-        out[pos + 2] = tbl[lo]
-        out[pos + 3] = tbl[lo + 1]
+        x = (np.int64(src[i]) << 16) | (np.int64(src[i + 1]) << 8) | np.int64(src[i + 2])
+        h = pairs[x >> 12]
+        lo = pairs[x & 4095]
+        out[pos] = h & 255
+        out[pos + 1] = h >> 8
+        out[pos + 2] = lo & 255
+        out[pos + 3] = lo >> 8
         i += 3
         pos += 4
     if j - i == 1:
@@ -337,7 +348,8 @@ def _b64_into(src, i, j, tbl, out, pos) -> int:
     return pos
 
 
-def _encode_samples(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits, lit_off, tbl, out, ends):
+def _encode_samples(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits, lit_off, tbl, pairs, out,
+                    ends):
     """The sample messages of every group bounds[g]:bounds[g + 1], topic after topic, into out (ends[4 g + p] the
     end of topic p's message of group g), as the %-templates of ``McapSink._templates`` make them: each topic is a
     program of items (kind, arg): 0 literal lits[lit_off[arg]:lit_off[arg + 1]], 1 the group's sample count, 2 the
@@ -366,11 +378,11 @@ def _encode_samples(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, li
                         n //= 10
                     pos += nd
                 elif k == 2:
-                    pos = _b64_into(rows[x], 8 * a, 8 * b, tbl, out, pos)
+                    pos = _b64_into(rows[x], 8 * a, 8 * b, tbl, pairs, out, pos)
                 elif k == 3:
-                    pos = _b64_into(st, ns8 * a, ns8 * b, tbl, out, pos)
+                    pos = _b64_into(st, ns8 * a, ns8 * b, tbl, pairs, out, pos)
                 else:
-                    pos = _b64_into(inp, ni8 * a, ni8 * (a + 1 if const[g] else b), tbl, out, pos)
+                    pos = _b64_into(inp, ni8 * a, ni8 * (a + 1 if const[g] else b), tbl, pairs, out, pos)
             ends[4 * g + p] = pos
     return pos
 
@@ -754,14 +766,17 @@ class McapSink:
     chunk_seconds: the most simulated time per chunk (s); compression: "zstd", "lz4" or "none";
     batch_seconds: simulated time per sample message (s); scene_per_rev: SceneUpdates per revolution (0: none);
     plot_per_rev: ``/plot`` messages per revolution (0: none); display_scale: factor on the deflections drawn in
-    the scene (1: true scale); chunk_bytes: the writer's byte limit per chunk (uncompressed); zstd_level: the zstd
-    compression level (-1 by default, zstd's first fast level: in about a third of level 3's time, the file about
-    30 % larger; 1 gives level 3's size, zstd's default, in about 60 % of its time).
+    the scene (1: true scale); scene_points: points of the scene's elastic axis (21); chunk_bytes: the writer's
+    byte limit per chunk (uncompressed); zstd_level: the zstd compression level (-7 by default, zstd's fastest:
+    in about 40 % of level 3's time, the file about 30 % larger; 1 gives level 3's size, zstd's default, in about
+    60 % of its time); buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of
+    simulated time or the first waited flush_wall s of wall time (then the complete chunks go to disk).
     """
 
     def __init__(self, path, *, chunk_seconds: float = 1.0, compression: str = "zstd", batch_seconds: float = 1.0,
                  scene_per_rev: int = 12, plot_per_rev: int = 36, display_scale: float = 1.0,
-                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -7, scene_points: int = 21):
+                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -7, scene_points: int = 21,
+                 buffer_seconds: float = 4.0, flush_wall: float = 0.5):
         from blade_sim.errors import InputError
 
         def _pos(name, v, hi=None):
@@ -777,6 +792,9 @@ class McapSink:
         _pos("chunk_seconds", chunk_seconds, 1e6)
         _pos("batch_seconds", batch_seconds, 1e6)
         _pos("display_scale", display_scale)
+        for name, v in (("buffer_seconds", buffer_seconds), ("flush_wall", flush_wall)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise InputError("McapSink", name, f"must be a finite number >= 0, got {v!r}")
         if isinstance(scene_points, bool) or not isinstance(scene_points, int) or not 2 <= scene_points <= 10000:
             raise InputError("McapSink", "scene_points", f"must be an integer in [2, 10000], got {scene_points!r}")
         if compression not in ("zstd", "lz4", "none", ""):
@@ -795,6 +813,8 @@ class McapSink:
         self.plot_per_rev = plot_per_rev
         self.display_scale = float(display_scale)
         self.scene_points = scene_points
+        self.buffer_seconds = float(buffer_seconds)
+        self.flush_wall = float(flush_wall)
         self.chunk_bytes = chunk_bytes
         self.zstd_level = zstd_level
         self._cs_ns = max(1, int(round(self.chunk_seconds * _NS)))
@@ -803,6 +823,9 @@ class McapSink:
         self._file = None
         self._closed = False
         self._pending = None  # the open group: (t, psi, outputs, states, inputs) arrays
+        self._queue = []  # batches given to write() and not yet processed (see buffer_seconds)
+        self._queue_t0 = None  # simulated time of the first queued sample
+        self._queue_wall = 0.0  # wall time (monotonic) when it was queued
         self._chunk_key = None  # chunk index of the last message written
         self._last_t = None
         self._last_sector = {"scene": None, "plot": None}
@@ -881,11 +904,33 @@ class McapSink:
                 self._last_t is not None and t[0] <= self._last_t):  # increasing between finite ends: all finite
             raise ValueError("McapSink.write: sample times must be finite, >= 0 and increasing across batches")
         self._last_t = float(t[-1])
-        if self._pending is not None:  # the rows not yet written (the open group; more after an interruption)
-            pt, pp, po, ps, pi = (x[self._done:] for x in self._pending)
-            t, psi = np.concatenate([pt, t]), np.concatenate([pp, psi])
-            out, st, inp = np.concatenate([po, out]), np.concatenate([ps, st]), np.concatenate([pi, inp])
-        self._pending, self._done = (t, psi, out, st, inp), 0
+        self._queue.append((t, psi, out, st, inp))
+        now = time.monotonic()
+        if self._queue_t0 is None:
+            self._queue_t0, self._queue_wall = float(t[0]), now
+        if float(t[-1]) - self._queue_t0 >= self.buffer_seconds or now - self._queue_wall >= self.flush_wall:
+            self._process()
+
+    def flush(self) -> None:
+        """Write the queued samples now: every complete chunk to disk (the open message group waits for its
+        window to end, or for close)."""
+        if self._writer is not None and self._queue:
+            self._process()
+
+    def _take_queue(self) -> None:
+        """Move the queued batches behind the rows not yet written (the open group; more after an
+        interruption): self._pending, with self._done = 0 rows of it written."""
+        parts, self._queue, self._queue_t0 = self._queue, [], None
+        if self._pending is not None:
+            parts = [tuple(x[self._done:] for x in self._pending)] + parts
+        self._pending = parts[0] if len(parts) == 1 else tuple(np.concatenate(c) for c in zip(*parts))
+        self._done = 0
+
+    def _process(self) -> None:
+        """Write the complete groups of the pending and queued rows; close the chunk in progress once the rows
+        have passed its end."""
+        self._take_queue()
+        t = self._pending[0]
         bounds = self._bounds(t)
         # all groups but the last are complete; the last waits for later samples (or close)
         if len(bounds) > 2:
@@ -902,6 +947,8 @@ class McapSink:
         if w is None:
             return
         try:
+            if self._queue:
+                self._take_queue()
             if self._pending is not None:
                 t = self._pending[0]
                 if self._done < len(t):
@@ -1006,7 +1053,7 @@ class McapSink:
             buf = np.empty(cap, dtype=np.uint8)
             ends = np.empty(4 * G, dtype=np.int64)
             _encode_samples_jit(data.view(np.uint8), st_u8, inp_u8, ns8, ni8, bnd, const, kind, arg, start, lits,
-                                lit_off, _B64, buf, ends)
+                                lit_off, _B64, _B64_PAIRS, buf, ends)
             e = [0] + ends.tolist()
             raw = buf.data  # memoryview slices: appended to the chunk without another copy
             return [tuple(raw[e[4 * k + p]:e[4 * k + p + 1]] for p in range(4)) for k in range(G)]
