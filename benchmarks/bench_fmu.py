@@ -1,61 +1,103 @@
 """BladeSim.fmu in fmpy: 10 ms communication steps, inputs set every step, 100 revolutions (150 s of turbine time).
 
-Target (issue "The FMU"): at least 200x real time. pythonfmu and fmpy alone cost about 12 us a step, 29 us with
-inputs, on a trivial slave (issue text). Prints the run time per doStep, the ratio to real time, and the part of
-a doStep that is the model itself (Simulator.step measured directly), for the plain numpy kernels (the default,
-what a host without numba runs) and for use_numba = true.
-Run: python benchmarks/bench_fmu.py [--revs N]
+Target (issue "The FMU"): at least 200x real time, i.e. at most 50 us a doStep, for the FMU's default settings.
+pythonfmu and fmpy alone cost about 12 us a step, 29 us with inputs, on a trivial slave (issue text).
+
+Each FMU run is a fresh interpreter that has not imported blade_sim, as a host is: the FMU runs its own copy of the
+package (from the per-user cache, see fmu/blade_sim_fmu.py). A step is setReal of 4 inputs, doStep, getReal of 5
+outputs. Printed for the default (use_numba = true) and for use_numba = false (numpy kernels): the time a step
+(best of --repeats runs), the ratio to real time, the model itself (Simulator.step_values with the same inputs,
+in the same process after the FMU run, the FMU's copy of blade_sim) and the rest, the per-doStep overhead beyond the model (fmpy, pythonfmu, the slave's
+Python). With --compile also the first instantiation on a machine (empty cache: numba compiles) and a later one
+(loads from the cache).
+Run: python benchmarks/bench_fmu.py [--revs N] [--repeats K] [--compile]
 """
 
 from __future__ import annotations
 
+import json
 import math
-import shutil
+import os
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+STEP = 0.01
+INS = ("V0", "theta_GS", "hub_acc_fa", "hub_acc_ss")
+OUTS = ("tip_flap", "tip_lag", "hub_FZ", "hub_FY", "aero_power")
 
-from blade_sim.loads import OUTPUT_NAMES
+
+def inputs(k):
+    """The inputs of step k: wind and hub acceleration varying every step."""
+    return [7.96 + 0.1 * math.sin(0.01 * k), 0.0, 0.01 * math.sin(0.3 * k), 0.0]
 
 
-def run(fmu, n_steps, use_numba):
-    unz = extract(str(fmu))
+def child(fmu, n_steps, repeats, use_numba):
+    """In a fresh interpreter: instantiate, initialize, run; prints a JSON line."""
+    import shutil
+
+    t0 = time.perf_counter()
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    unz = extract(fmu)
     md = read_model_description(unz)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     s = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier="BladeSim", instanceName="bench")
     s.instantiate()
-    s.setBoolean([vr["use_numba"]], [use_numba])
+    if use_numba is not None:
+        s.setBoolean([vr["use_numba"]], [use_numba])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
-    ins = [vr[k] for k in ("V0", "theta_GS", "hub_acc_fa", "hub_acc_ss")]
-    outs = [vr[k] for k in ("tip_flap", "tip_lag", "hub_FZ", "hub_FY", "aero_power")]
-    for k in range(50):  # warm-up (compiles with numba)
-        s.setReal(ins, [7.96, 0.0, 0.0, 0.0])
-        s.doStep(0.01 * k, 0.01)
+    t_init = time.perf_counter() - t0
+    ins = [vr[k] for k in INS]
+    outs = [vr[k] for k in OUTS]
+    t = 0.0
+    for k in range(50):  # warm-up
+        s.setReal(ins, inputs(k))
+        s.doStep(t, STEP)
         s.getReal(outs)
-    t0 = time.perf_counter()
-    t = 0.5
-    for k in range(n_steps):
-        s.setReal(ins, [7.96 + 0.1 * math.sin(0.01 * k), 0.0, 0.01 * math.sin(0.3 * k), 0.0])
-        s.doStep(t, 0.01)
-        s.getReal(outs)
-        t += 0.01
-    el = time.perf_counter() - t0
+        t += STEP
+    best = math.inf
+    for _ in range(repeats):
+        t1 = time.perf_counter()
+        for k in range(n_steps):
+            s.setReal(ins, inputs(k))
+            s.doStep(t, STEP)
+            s.getReal(outs)
+            t += STEP
+        best = min(best, time.perf_counter() - t1)
     s.terminate()
     s.freeInstance()
+    # the model alone in the same process, with the FMU's copy of blade_sim (already imported by the FMU)
+    mo = model_only(n_steps, repeats, use_numba is not False)
     shutil.rmtree(unz, ignore_errors=True)
-    return el
+    import blade_sim
+
+    print(json.dumps({"init": t_init, "run": best, "model": mo, "package": blade_sim.__file__}), flush=True)
+    os._exit(0)  # skip pythonfmu's interpreter teardown (a double release there, see fmu/host/README.md)
 
 
-def model_only(n_steps, use_numba):
+def run_child(fmu, n_steps, repeats, use_numba, env=None):
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_fmu; "
+            f"bench_fmu.child({str(fmu)!r}, {n_steps}, {repeats}, {use_numba!r})")
+    e = dict(os.environ)
+    e.update(env or {})
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=e, cwd=tempfile.gettempdir())
+    if r.returncode != 0:
+        raise RuntimeError(r.stderr)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def model_only(n_steps, repeats, use_numba):
+    """Simulator.step_values as the FMU calls it (its default scenario and parameters)."""
     from dataclasses import replace
 
     from blade_sim.equations import Inputs, build_model
+    from blade_sim.equilibrium import periodic_solution
     from blade_sim.scenario import scenario_from_dict
     from blade_sim.simulate import Simulator
 
@@ -64,31 +106,56 @@ def model_only(n_steps, use_numba):
     m = build_model(b, replace(sc.options, precone=b.precone, shadow_amplitude=0.3, x_A=0.001 * b.length),
                     sc.turbine, jit=use_numba)
     sim = Simulator(m, Inputs(V0=7.96), induced="initial")  # as the FMU by default
+    st = sim.get_state()
+    st[2:] = periodic_solution(m, sim.inputs, n_steps=360).q0
+    sim.set_state(st)
+    sim.prepare()
+    vals = [7.96, 0.15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     for k in range(50):
-        sim.step(0.01, Inputs(V0=7.96))
-    t0 = time.perf_counter()
-    for k in range(n_steps):
-        sim.step(0.01, Inputs(V0=7.96 + 0.1 * math.sin(0.01 * k), hub_acc_fa=0.01 * math.sin(0.3 * k)))
-    return time.perf_counter() - t0
+        sim.step_values(STEP, vals)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(n_steps):
+            V0, th, afa, ass = inputs(k)
+            vals = [V0, 0.15, 0.0, th, 0.0, afa, ass, 0.0, 0.0]
+            sim.step_values(STEP, vals)
+            sim.outputs.values.tolist()
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def main():
-    revs = 100
+    revs = 100.0
+    repeats = 3
     if "--revs" in sys.argv:
         revs = float(sys.argv[sys.argv.index("--revs") + 1])
+    if "--repeats" in sys.argv:
+        repeats = int(sys.argv[sys.argv.index("--repeats") + 1])
     T = 2 * math.pi / (4 * math.pi / 3)
-    n = int(round(revs * T / 0.01))
+    n = int(round(revs * T / STEP))
     from fmu.build import build_fmu
 
     with tempfile.TemporaryDirectory() as d:
         fmu = build_fmu(Path(d) / "BladeSim.fmu")
-        for use_numba in (False, True):
-            el = run(fmu, n, use_numba)
-            mo = model_only(n, use_numba)
-            label = "numba kernels" if use_numba else "numpy kernels (default)"
-            print(f"{label:24s}: {revs:g} revolutions, {n} doSteps of 10 ms in {el:.2f} s = {1e6 * el / n:.1f} us a "
-                  f"step, {n * 0.01 / el:.0f}x real time (target 200x: {n * 0.01 / el / 200:.2f} of it); "
-                  f"the model alone (Simulator.step) {1e6 * mo / n:.1f} us, FMI overhead {1e6 * (el - mo) / n:.1f} us")
+        if "--compile" in sys.argv:  # an empty cache: the first instantiation on a machine, then a later one
+            env = {"BLADE_SIM_CACHE_DIR": str(Path(d) / "cache")}
+            first = run_child(fmu, 10, 1, None, env)
+            later = run_child(fmu, 10, 1, None, env)
+            print(f"instantiation and initialization (default, use_numba = true): first on a machine (numba "
+                  f"compiles into the cache) {first['init']:.1f} s, later ones (loaded from it) {later['init']:.2f} s")
+        for use_numba, label in ((None, "default (use_numba = true)"), (False, "use_numba = false (numpy)")):
+            reps = repeats if use_numba is None else 1
+            nn = n if use_numba is None else max(1, n // 10)  # the numpy kernels: a tenth of the run
+            r = run_child(fmu, nn, reps, use_numba)
+            mo = r["model"]
+            el, us, us_model = r["run"], 1e6 * r["run"] / nn, 1e6 * mo / nn
+            x = nn * STEP / el
+            print(f"{label:27s}: {nn * STEP / T:g} revolutions, {nn} doSteps of 10 ms in {el:.2f} s = {us:.1f} us a "
+                  f"step, {x:.0f}x real time (target 200x: {'met' if x >= 200 else 'NOT met'}, {x / 200:.2f} of it); "
+                  f"the model alone (Simulator.step_values) {us_model:.1f} us, the overhead beyond the model "
+                  f"(fmpy, pythonfmu, the slave) {us - us_model:.1f} us a doStep; instantiation + initialization "
+                  f"{r['init']:.2f} s")
 
 
 if __name__ == "__main__":

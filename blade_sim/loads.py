@@ -25,8 +25,12 @@ import math
 
 import numpy as np
 
-from .equations import (_U_AFA, _U_ASS, _U_THETA, _S_AERO, _S_BETA, _S_G, _S_L, _S_N, _S_OMEGA, _aero_loads,
-                        _aero_loads_jit, numba, with_globals)
+from .aero import strip as _strip
+from .equations import (_U_AFA, _U_ALPHA, _U_ASS, _U_THETA, _S_A, _S_AERO, _S_BETA, _S_CD0, _S_G, _S_H, _S_L, _S_N,
+                        _S_OMEGA, _S_RHO, _S_TAYLOR, _inflow, _shear, numba, with_globals)
+
+if numba is not None:
+    from .equations import _inflow_jit, _shear_jit, _strip_jit
 
 __all__ = ["OUTPUT_NAMES", "OUTPUT_UNITS", "outputs"]
 
@@ -49,7 +53,10 @@ OUTPUT_UNITS = (
 
 
 def _outputs(psi, q, qd, u, nl, kd):
-    """The OUTPUT_NAMES vector for state q with q' = qd (from the equations), inputs u (see module docstring)."""
+    """The OUTPUT_NAMES vector for state q with q' = qd (from the equations), inputs u (see module docstring).
+
+    One pass over the spanwise points with scalar sums (no array temporaries): the same function runs as plain
+    Python without numba and compiles with numba (about 1 us a sample there)."""
     sc = kd.sc
     N = int(sc[_S_N])
     n3 = 3 * N
@@ -60,27 +67,6 @@ def _outputs(psi, q, qd, u, nl, kd):
     sb = math.sin(beta)
     cp = math.cos(psi)
     sp = math.sin(psi)
-    x = q[:n3]
-    xd = q[n3:]
-    xdd = qd[n3:]
-    g_, h_, f_ = x[:N], x[N:2 * N], x[2 * N:]
-    gd, hd = xd[:N], xd[N:2 * N]
-    gdd, hdd, fdd = xdd[:N], xdd[N:2 * N], xdd[2 * N:]
-    X = kd.xa
-    W = kd.wa
-    m = kd.ma
-    w = l * np.dot(g_, kd.eta)
-    v = -l * np.dot(h_, kd.gam)
-    ph = np.dot(f_, kd.phs)
-    wdot = Om * l * np.dot(gd, kd.eta)
-    vdot = -Om * l * np.dot(hd, kd.gam)
-    wdd = Om * Om * l * np.dot(gdd, kd.eta)
-    vdd = -Om * Om * l * np.dot(hdd, kd.gam)
-    phdd = Om * Om * np.dot(fdd, kd.phs)
-    dw = l * np.dot(g_, kd.deta)
-    dv = -l * np.dot(h_, kd.dgam)
-    dwdot = Om * l * np.dot(gd, kd.deta)
-    dvdot = -Om * l * np.dot(hd, kd.dgam)
     # field accelerations (gravity m g X and -a_hub) per unit mass, blade frame, m/s^2
     g = sc[_S_G] * Om * Om * l
     afa = u[_U_AFA]
@@ -88,44 +74,134 @@ def _outputs(psi, q, qd, u, nl, kd):
     ax = g * cp * cb - ass * sp * cb - afa * sb
     ay = -g * sp - ass * cp
     az = -g * cp * sb + ass * sp * sb - afa * cb
-    r = kd.ra
-    th = u[_U_THETA] + kd.tw
-    px = m * (Om * Om * (r - w * sb) * cb + nl * 2.0 * Om * vdot * cb + ax)
-    py = -m * (vdd - Om * Om * v - 2.0 * Om * wdot * sb) + m * ay
-    pz = -m * (wdd + 2.0 * Om * vdot * sb + Om * Om * r * sb - Om * Om * w * sb * sb) + m * az
-    qx = -m * kd.kma * phdd - m * kd.kka * (Om * cb) ** 2 * (0.5 * np.sin(2.0 * th) + ph * np.cos(2.0 * th))
-    pya = np.zeros_like(X)
-    if sc[_S_AERO] != 0.0:
-        pya, pza, qxa = _aero_loads(psi, q, u, nl, sc, kd.ra, kd.ba, kd.tw, kd.xA, kd.eta, kd.deta, kd.gam,
-                                    kd.dgam, kd.phs, kd.gust)
-        py = py + pya
-        pz = pz + pza
-        qx = qx + qxa
-    # Coriolis of the foreshortening in the lag load, p_y = -2 m Omega cb u_dot, u_dot = -int_0^x c(s) ds with
-    # c = v'v_dot' + w'w_dot': its integrals int p_y dx and int x p_y dx by exchanging the order of integration
-    c = dv * dvdot + dw * dwdot
-    Fy_cor = nl * 2.0 * Om * cb * np.dot(W, c * kd.Wm0)
-    My_cor = nl * 2.0 * Om * cb * np.dot(W, c * kd.Wm1)
-    Fx = np.dot(W, px)
-    Fy = np.dot(W, py) + Fy_cor
-    Fz = np.dot(W, pz)
-    Mx = np.dot(W, qx)
-    M_out = np.dot(W, X * pz - w * px)
-    M_in = np.dot(W, X * py - v * px) + My_cor
+    theta = u[_U_THETA]
+    aero = sc[_S_AERO] != 0.0
+    VmB, dx, dy, dz, Ux, Uy, Uz = _inflow(psi, u, sc, kd.gust)
+    alpha = u[_U_ALPHA]
+    H = sc[_S_H]
+    taylor = sc[_S_TAYLOR]
+    rhoa = sc[_S_RHO] * sc[_S_A]
+    rhocd = sc[_S_RHO] * sc[_S_CD0]
+    OOl = Om * Om * l
+    Fx = 0.0
+    Fy = 0.0
+    Fz = 0.0
+    Mx = 0.0
+    M_out = 0.0
+    M_in = 0.0
+    cor0 = 0.0
+    cor1 = 0.0
+    power = 0.0
+    for p in range(kd.xa.shape[0]):
+        # the deflections at the point: w, v, phi, their rates, accelerations and slopes
+        w = 0.0
+        dw = 0.0
+        wdot = 0.0
+        dwdot = 0.0
+        wdd = 0.0
+        v = 0.0
+        dv = 0.0
+        vdot = 0.0
+        dvdot = 0.0
+        vdd = 0.0
+        ph = 0.0
+        phdd = 0.0
+        for j in range(N):
+            e = kd.eta[j, p]
+            de = kd.deta[j, p]
+            ga = kd.gam[j, p]
+            dg = kd.dgam[j, p]
+            f = kd.phs[j, p]
+            w += q[j] * e
+            dw += q[j] * de
+            wdot += q[n3 + j] * e
+            dwdot += q[n3 + j] * de
+            wdd += qd[n3 + j] * e
+            v += q[N + j] * ga
+            dv += q[N + j] * dg
+            vdot += q[n3 + N + j] * ga
+            dvdot += q[n3 + N + j] * dg
+            vdd += qd[n3 + N + j] * ga
+            ph += q[2 * N + j] * f
+            phdd += qd[n3 + 2 * N + j] * f
+        w = l * w
+        v = -l * v
+        wdot = Om * l * wdot
+        vdot = -Om * l * vdot
+        wdd = OOl * wdd
+        vdd = -OOl * vdd
+        phdd = Om * Om * phdd
+        dw = l * dw
+        dv = -l * dv
+        dwdot = Om * l * dwdot
+        dvdot = -Om * l * dvdot
+        X = kd.xa[p]
+        W = kd.wa[p]
+        m = kd.ma[p]
+        r = kd.ra[p]
+        th = theta + kd.tw[p]
+        px = m * (Om * Om * (r - w * sb) * cb + nl * 2.0 * Om * vdot * cb + ax)
+        py = -m * (vdd - Om * Om * v - 2.0 * Om * wdot * sb) + m * ay
+        pz = -m * (wdd + 2.0 * Om * vdot * sb + Om * Om * r * sb - Om * Om * w * sb * sb) + m * az
+        qx = -m * kd.kma[p] * phdd - m * kd.kka[p] * (Om * cb) ** 2 * (0.5 * math.sin(2.0 * th)
+                                                                         + ph * math.cos(2.0 * th))
+        pya = 0.0
+        if aero:
+            Vm = VmB * _shear(r, cp, alpha, H, taylor)
+            Vx = Vm * dx + Ux
+            UT0 = Vm * dy + Uy - Om * r
+            UP0 = Vm * dz + Uz
+            dUT = -vdot + Om * sb * w - dv * Vx
+            dUP = -wdot - Om * sb * v - dw * Vx
+            ba = kd.ba[p]
+            pya, pza, qxa = _strip(UT0, UP0, dUT, dUP, ph, math.sin(th), math.cos(th), rhoa * ba, rhocd * ba,
+                                   kd.xA[p], nl)
+            py = py + pya
+            pz = pz + pza
+            qx = qx + qxa
+        # Coriolis of the foreshortening in the lag load, p_y = -2 m Omega cb u_dot, u_dot = -int_0^x c(s) ds
+        # with c = v'v_dot' + w'w_dot': its integrals int p_y dx and int x p_y dx by exchanging the order of
+        # integration
+        c = dv * dvdot + dw * dwdot
+        cor0 += W * (c * kd.Wm0[p])
+        cor1 += W * (c * kd.Wm1[p])
+        Fx += W * px
+        Fy += W * py
+        Fz += W * pz
+        Mx += W * qx
+        M_out += W * (X * pz - w * px)
+        M_in += W * (X * py - v * px)
+        power += W * (pya * r)
+    Fy = Fy + nl * 2.0 * Om * cb * cor0
+    M_in = M_in + nl * 2.0 * Om * cb * cor1
+    power = Om * power
     # moment-curvature at the root
     rt = kd.root
-    th0 = u[_U_THETA] + rt[3]
+    th0 = theta + rt[3]
     s0 = math.sin(th0)
     c0 = math.cos(th0)
     dEI = rt[1] - rt[0]
     EIyy = rt[0] + dEI * s0 * s0
     EIzz = rt[1] - dEI * s0 * s0
     EIyz = dEI * s0 * c0
-    w2 = l * np.dot(g_, kd.d2eta0)
-    v2 = -l * np.dot(h_, kd.d2gam0)
+    w2 = 0.0
+    v2 = 0.0
+    f1 = 0.0
+    tf = 0.0
+    tl = 0.0
+    tt = 0.0
+    for j in range(N):
+        w2 += q[j] * kd.d2eta0[j]
+        v2 += q[N + j] * kd.d2gam0[j]
+        f1 += q[2 * N + j] * kd.dphs0[j]
+        tf += q[j]
+        tl += q[N + j]
+        tt += q[2 * N + j]
+    w2 = l * w2
+    v2 = -l * v2
     mc_out = EIyy * w2 + EIyz * v2 - rt[5] * rt[4] * s0
     mc_in = EIzz * v2 + EIyz * w2 - rt[5] * rt[4] * c0
-    mc_x = rt[2] * np.dot(f_, kd.dphs0)
+    mc_x = rt[2] * f1
     # hub frame (ground X, Y, Z): blade-frame vector -> ground, and the moment about the hub centre
     FX = Fx * cp * cb - Fy * sp - Fz * cp * sb
     FY = Fx * sp * cb + Fy * cp - Fz * sp * sb
@@ -134,17 +210,16 @@ def _outputs(psi, q, qd, u, nl, kd):
     MX = mx * cp * cb - my * sp - mz * cp * sb
     MY = mx * sp * cb + my * cp - mz * sp * sb
     MZ = mx * sb + mz * cb
-    e1 = r[0] - X[0] * cb
+    e1 = kd.ra[0] - kd.xa[0] * cb
     rX = e1 * cp
     rY = e1 * sp
     MX = MX + rY * FZ
     MY = MY - rX * FZ
     MZ = MZ + rX * FY - rY * FX
-    power = Om * np.dot(W, pya * r)
     out = np.empty(20)
-    out[0] = l * np.sum(g_)
-    out[1] = l * np.sum(h_)
-    out[2] = np.sum(f_)
+    out[0] = l * tf
+    out[1] = l * tl
+    out[2] = tt
     out[3] = Fx
     out[4] = Fy
     out[5] = Fz
@@ -166,9 +241,14 @@ def _outputs(psi, q, qd, u, nl, kd):
 
 
 if numba is not None:
-    _outputs_jit = numba.njit(cache=True)(with_globals(_outputs, _aero_loads=_aero_loads_jit))
+    # the per-point helpers inlined (as in the compiled kernel); _outputs_inline for the compiled integrators, which
+    # would pay reference counting on every array of the kernel data at a call boundary
+    _outputs_jit = numba.njit(cache=True)(with_globals(_outputs, _inflow=_inflow_jit, _shear=_shear_jit,
+                                                       _strip=_strip_jit))
+    _outputs_inline = numba.njit(cache=True, inline="always")(
+        with_globals(_outputs, _inflow=_inflow_jit, _shear=_shear_jit, _strip=_strip_jit))
 else:  # pragma: no cover
-    _outputs_jit = _outputs
+    _outputs_jit = _outputs_inline = _outputs
 
 
 def outputs(model, psi: float, q: np.ndarray, inputs, t: float | None = None, linear: bool = False) -> dict:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from .equations import (_S_OMEGA, _U_T, BladeModel, Inputs, _kernel, _kernel_inl
                         with_globals)
 from .aero import ALPHA_LINEAR
 from .errors import InputError
-from .loads import OUTPUT_NAMES, OUTPUT_UNITS, _outputs, _outputs_jit
+from .loads import OUTPUT_NAMES, OUTPUT_UNITS, _outputs, _outputs_inline
 
 __all__ = ["Simulator", "SimulationDiverged", "SimulationResult", "simulate_scenario", "simulator_for", "check_inputs",
            "INPUT_LIMITS", "DIVERGENCE_LIMIT"]
@@ -40,6 +40,10 @@ INPUT_LIMITS = {
     "hub_vel_fa": (-50.0, 50.0),
     "hub_vel_ss": (-50.0, 50.0),
 }
+_FIELDS = ("V0", "shear_exponent", "inclination", "theta_GS", "nu", "hub_acc_fa", "hub_acc_ss", "hub_vel_fa",
+           "hub_vel_ss")  # the Inputs fields in the order of the kernel's input vector (_U_*)
+_LIMITS = tuple(INPUT_LIMITS[n] for n in _FIELDS)
+_N_OUT = len(OUTPUT_NAMES)
 
 
 class SimulationDiverged(RuntimeError):
@@ -68,15 +72,32 @@ def _rk4(psi, t, q, h, n, u, nl, kd, n_out, out):
     rows = 0
     status = -1
     uk = u.copy()
+    acc = np.empty(q.shape[0])
+    k = q
     for i in range(n):
-        uk[_U_T] = t
-        k1 = _kernel(psi, q, uk, nl, kd)
-        uk[_U_T] = t + 0.5 * dt
-        k2 = _kernel(psi + 0.5 * h, q + 0.5 * h * k1, uk, nl, kd)
-        k3 = _kernel(psi + 0.5 * h, q + 0.5 * h * k2, uk, nl, kd)
-        uk[_U_T] = t + dt
-        k4 = _kernel(psi + h, q + h * k3, uk, nl, kd)
-        q = q + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        # the four stages through one call of the kernel (compiled: one inlined copy of it, a quarter of the
+        # compilation time); acc = k1 + 2 k2 + 2 k3 + k4 summed in that order
+        for s in range(4):
+            if s == 0:
+                ps = psi
+                qs = q
+                uk[_U_T] = t
+            elif s == 3:
+                ps = psi + h
+                qs = q + h * k
+                uk[_U_T] = t + dt
+            else:
+                ps = psi + 0.5 * h
+                qs = q + 0.5 * h * k
+                uk[_U_T] = t + 0.5 * dt
+            k = _kernel(ps, qs, uk, nl, kd)
+            if s == 0:
+                acc[:] = k
+            elif s == 3:
+                acc += k
+            else:
+                acc += 2.0 * k
+        q = q + (h / 6.0) * acc
         psi = psi + h
         t = t + dt
         bad = -1
@@ -99,39 +120,68 @@ def _rk4(psi, t, q, h, n, u, nl, kd, n_out, out):
     return psi, t, q, rows, status
 
 
-def _step_outputs(psi, t, q, h, n, u, nl, kd, out_row):
-    """n RK4 steps (as _rk4) and the outputs at the end state with the end time's inputs, in one call (one
-    dispatch per co-simulation step). Returns (psi, t, q, status) and fills out_row."""
-    psi, t, q, rows, status = _rk4(psi, t, q, h, n, u, nl, kd, 0, out_row.reshape(1, -1)[:0])
-    if status < 0:
-        uk = u.copy()
-        uk[_U_T] = t
-        qd = _kernel(psi, q, uk, nl, kd)
-        out_row[:] = _outputs(psi, q, qd, uk, nl, kd)
-    return psi, t, q, status
+def _step_outputs(state, h, n, u, nl, kd, out_row):
+    """n RK4 steps (as _rk4) of the state [t, psi, q] in place and the outputs at the end state with the end time's
+    inputs into out_row, in one call (one dispatch per co-simulation step). Returns the status of _rk4."""
+    psi, t, q, rows, status = _rk4(state[1], state[0], state[2:], h, n, u, nl, kd, n, out_row.reshape(1, -1))
+    state[0] = t
+    state[1] = psi
+    state[2:] = q
+    return status
+
+
+def _outputs_at(state, u, nl, kd, out_row):
+    """The outputs of the state [t, psi, q] with the inputs u at its time into out_row (q' from the equations)."""
+    uk = u.copy()
+    uk[_U_T] = state[0]
+    q = state[2:]
+    qd = _kernel(state[1], q, uk, nl, kd)
+    out_row[:] = _outputs(state[1], q, qd, uk, nl, kd)
 
 
 if numba is not None:
-    _rk4_jit = numba.njit(cache=True)(with_globals(_rk4, _kernel=_kernel_inline, _outputs=_outputs_jit))
-    _step_outputs_jit = numba.njit(cache=True)(with_globals(_step_outputs, _rk4=_rk4_jit, _kernel=_kernel_inline,
-                                                            _outputs=_outputs_jit))
+    _rk4_jit = numba.njit(cache=True)(with_globals(_rk4, _kernel=_kernel_inline, _outputs=_outputs_inline))
+    _rk4_inline = numba.njit(cache=True, inline="always")(
+        with_globals(_rk4, _kernel=_kernel_inline, _outputs=_outputs_inline))
+    _outputs_at_jit = numba.njit(cache=True)(with_globals(_outputs_at, _kernel=_kernel_inline,
+                                                          _outputs=_outputs_inline))
+    _step_outputs_jit = numba.njit(cache=True)(with_globals(_step_outputs, _rk4=_rk4_inline))
 else:  # pragma: no cover
     _rk4_jit = _rk4
     _step_outputs_jit = _step_outputs
+    _outputs_at_jit = _outputs_at
 
 
-@dataclass(frozen=True)
+def _entry_point(f, args):
+    """The compiled entry point of numba dispatcher f for the types of args, or f itself.
+
+    Calling it skips the dispatcher's resolution of the argument types, which for the kernel data (a named tuple
+    of 36 arrays) costs about 3 us a call; the caller must pass arguments of the same types every time."""
+    if numba is None or not hasattr(f, "compile"):
+        return f
+    try:
+        return f.compile(tuple(numba.typeof(a) for a in args))
+    except Exception:  # pragma: no cover - any numba API difference: the plain dispatcher
+        return f
+
+
 class Outputs:
     """Outputs after a step: ``values`` in the order of OUTPUT_NAMES (SI), at time t (s)."""
 
-    t: float
-    values: np.ndarray
+    __slots__ = ("t", "values")
+
+    def __init__(self, t: float, values: np.ndarray):
+        self.t = t
+        self.values = values
 
     def __getitem__(self, name: str) -> float:
         return float(self.values[OUTPUT_NAMES.index(name)])
 
     def as_dict(self) -> dict[str, float]:
         return dict(zip(OUTPUT_NAMES, map(float, self.values)))
+
+    def __repr__(self) -> str:
+        return f"Outputs(t={self.t!r}, values={self.values!r})"
 
 
 class Simulator:
@@ -167,8 +217,14 @@ class Simulator:
             raise InputError("simulator", "q0", f"must be {n} finite numbers")
         self._state = np.concatenate([[float(t0), float(psi0)], q])
         self._nu_key = None
+        self._nu = 0.0
         self._warned_alpha = False
-        self.inputs = self._resolve(inputs)
+        self._nl = 0.0 if linear else 1.0
+        self._Om = float(model.Omega)
+        self._uvec = np.zeros(10)  # the resolved inputs in the kernel's order (_U_*), the time slot last
+        self._inputs = None  # the Inputs object of _uvec, made when asked for
+        self._step_fn = self._outputs_fn = None  # compiled entry points, resolved at the first call
+        self._set_values(self._values_of(inputs))
         self._last = self._outputs_now()
 
     # --- state ---
@@ -196,40 +252,99 @@ class Simulator:
         self._last = self._outputs_now()
 
     # --- inputs ---
-    def _resolve(self, inputs: Inputs) -> Inputs:
-        check_inputs(inputs)
+    @property
+    def inputs(self) -> Inputs:
+        """The inputs of the next step, the induced velocity resolved. Assigning sets them as given (no checks, no
+        induced-velocity model: what a saved state restores)."""
+        if self._inputs is None:
+            self._inputs = Inputs(*self._uvec[:9].tolist())
+        return self._inputs
+
+    @inputs.setter
+    def inputs(self, value: Inputs) -> None:
+        self._uvec[:9] = self._values_of(value)
+        self._inputs = value
+
+    @staticmethod
+    def _values_of(inputs: Inputs) -> list:
+        return [inputs.V0, inputs.shear_exponent, inputs.inclination, inputs.theta_GS, inputs.nu,
+                inputs.hub_acc_fa, inputs.hub_acc_ss, inputs.hub_vel_fa, inputs.hub_vel_ss]
+
+    def _set_values(self, vals) -> None:
+        """Check the input values (the Inputs fields in order) and make them the inputs, with the induced velocity of
+        the ``induced`` model (see ``check_inputs``; raises InputError naming the input)."""
+        for v, (lo, hi) in zip(vals, _LIMITS):
+            if type(v) is not float or not (lo <= v <= hi):  # noqa: E721 - the exact check, by check_inputs
+                check_inputs(Inputs(*vals))  # raises with the name, or accepts (an int, a numpy float)
+                break
         if self.induced == "none":
-            return replace(inputs, nu=0.0)
-        if self.induced == "fixed":
-            return inputs
-        if self.induced == "initial" and self._nu_key is not None:
-            return replace(inputs, nu=self._nu)
-        key = (inputs.V0, inputs.theta_GS, inputs.inclination)
-        if key != self._nu_key:
-            pt = self.model.operating_point(inputs.V0, inputs.theta_GS, inputs.inclination)
-            if (self.model.options.aero and not self._warned_alpha
-                    and max(abs(pt.alpha_min), abs(pt.alpha_max)) > ALPHA_LINEAR):
-                self._warned_alpha = True  # once per simulator: a co-simulation would repeat it every step
-                warnings.warn(f"V0 = {inputs.V0:.3g} m/s, theta_GS = {math.degrees(inputs.theta_GS):.2f} deg: the "
-                              f"rigid blade's angle of attack spans {math.degrees(pt.alpha_min):.1f} to "
-                              f"{math.degrees(pt.alpha_max):.1f} deg, beyond the linear-lift range of "
-                              f"+-{math.degrees(ALPHA_LINEAR):.0f} deg (the model has no stall)", RuntimeWarning,
-                              stacklevel=3)
-            self._nu = pt.nu
-            self._nu_key = key
-        return replace(inputs, nu=self._nu)
+            nu = 0.0
+        elif self.induced == "fixed":
+            nu = vals[4]
+        elif self.induced == "initial" and self._nu_key is not None:
+            nu = self._nu
+        else:
+            key = (vals[0], vals[3], vals[2])
+            if key != self._nu_key:
+                self._operating_point(vals[0], vals[3], vals[2])
+                self._nu_key = key
+            nu = self._nu
+        u = self._uvec
+        u[:9] = vals
+        u[4] = nu
+        self._inputs = None
+
+    def _operating_point(self, V0, theta_GS, inclination):
+        pt = self.model.operating_point(V0, theta_GS, inclination)
+        if (self.model.options.aero and not self._warned_alpha
+                and max(abs(pt.alpha_min), abs(pt.alpha_max)) > ALPHA_LINEAR):
+            self._warned_alpha = True  # once per simulator: a co-simulation would repeat it every step
+            warnings.warn(f"V0 = {V0:.3g} m/s, theta_GS = {math.degrees(theta_GS):.2f} deg: the "
+                          f"rigid blade's angle of attack spans {math.degrees(pt.alpha_min):.1f} to "
+                          f"{math.degrees(pt.alpha_max):.1f} deg, beyond the linear-lift range of "
+                          f"+-{math.degrees(ALPHA_LINEAR):.0f} deg (the model has no stall)", RuntimeWarning,
+                          stacklevel=4)  # the caller of step, outputs_with or the constructor
+        self._nu = pt.nu
+
+    def needs_operating_point(self, vals) -> bool:
+        """Whether stepping with these input values (the Inputs fields in order) recomputes the operating point
+        (the induced velocity of momentum theory): the only part of a step with compiled kernels that can warn."""
+        if self.induced in ("none", "fixed") or (self.induced == "initial" and self._nu_key is not None):
+            return False
+        return (vals[0], vals[3], vals[2]) != self._nu_key
+
+    def prepare(self) -> None:
+        """Compile (or load from numba's cache) what ``step`` runs, so that the first step does not pay for it."""
+        if self.jit and self._step_fn is None:
+            row = np.empty(_N_OUT)
+            self._step_fn = _entry_point(_step_outputs_jit, (self._state.copy(), 0.01, 1, self._uvec, self._nl,
+                                                             self.model.data, row))
+
+    def _resolve(self, inputs: Inputs) -> Inputs:
+        """The inputs with the induced velocity resolved, as they would be stepped (checked; the simulator's
+        induced-velocity model is updated)."""
+        saved = self._uvec.copy(), self._inputs
+        self._set_values(self._values_of(inputs))
+        out = self.inputs
+        self._uvec[:], self._inputs = saved
+        return out
 
     def _u(self) -> np.ndarray:
-        return self.inputs.vector(self.t)
+        u = self._uvec.copy()
+        u[_U_T] = self._state[0]
+        return u
 
     def _outputs_now(self) -> Outputs:
-        nl = 0.0 if self.linear else 1.0
-        k = _kernel_jit if self.jit else _kernel
-        o = _outputs_jit if self.jit else _outputs
-        u = self._u()
-        q = self._state[2:]
-        qd = k(self.psi, q, u, nl, self.model.data)
-        return Outputs(self.t, o(self.psi, q, qd, u, nl, self.model.data))
+        row = np.empty(_N_OUT)
+        if self.jit:
+            f = self._outputs_fn
+            if f is None:
+                args = (self._state, self._uvec, self._nl, self.model.data, row)
+                f = self._outputs_fn = _entry_point(_outputs_at_jit, args)
+        else:
+            f = _outputs_at
+        f(self._state, self._uvec, self._nl, self.model.data, row)
+        return Outputs(float(self._state[0]), row)
 
     @property
     def outputs(self) -> Outputs:
@@ -239,25 +354,54 @@ class Simulator:
     def outputs_with(self, inputs: Inputs) -> Outputs:
         """Outputs at the current state with other inputs, without stepping: the loads respond at once to the hub
         acceleration, the wind and the pitch (direct feedthrough). The inputs become the simulator's inputs."""
-        self.inputs = self._resolve(inputs)
+        self._set_values(self._values_of(inputs))
+        self._last = self._outputs_now()
+        return self._last
+
+    def outputs_with_values(self, values) -> Outputs:
+        """``outputs_with`` for input values in the order of the Inputs fields (a sequence of 9 numbers)."""
+        self._set_values(values)
         self._last = self._outputs_now()
         return self._last
 
     def step(self, dt: float, inputs: Inputs | None = None) -> Outputs:
         """Advance by dt seconds with the given inputs (held over the step); returns the outputs at the end."""
+        if type(dt) is not float or not (0 < dt <= 3600.0):  # noqa: E721
+            self._check_dt(dt)
+        if inputs is not None:
+            self._set_values(self._values_of(inputs))
+        return self._advance(dt)
+
+    def step_values(self, dt: float, values) -> Outputs:
+        """``step`` for input values in the order of the Inputs fields (a sequence of 9 numbers; nu is replaced
+        unless induced = "fixed"), without building an Inputs object: the co-simulation route."""
+        if type(dt) is not float or not (0 < dt <= 3600.0):  # noqa: E721
+            self._check_dt(dt)
+        self._set_values(values)
+        return self._advance(dt)
+
+    @staticmethod
+    def _check_dt(dt):
         if not isinstance(dt, (int, float)) or not math.isfinite(dt) or not (0 < dt <= 3600.0):
             raise InputError("step", "dt", f"must be a finite number in (0, 3600] s, got {dt!r}")
-        if inputs is not None:
-            self.inputs = self._resolve(inputs)
-        Om = self.model.Omega
+
+    def _advance(self, dt: float) -> Outputs:
+        Om = self._Om
         n = max(1, math.ceil(Om * dt / self.max_substep - 1e-9))
-        f = _step_outputs_jit if self.jit else _step_outputs
-        row = np.empty(len(OUTPUT_NAMES))
-        psi, t, q, status = f(self.psi, self.t, self._state[2:].copy(), Om * dt / n, n, self._u(),
-                              0.0 if self.linear else 1.0, self.model.data, row)
-        self._check(status, t, q)
-        self._state = np.concatenate([[t, psi], q])
-        self._last = Outputs(t, row)
+        row = np.empty(_N_OUT)
+        st = self._state.copy()
+        f = self._step_fn
+        if f is None:
+            if self.jit:
+                args = (st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row)
+                f = self._step_fn = _entry_point(_step_outputs_jit, args)
+            else:
+                f = _step_outputs
+        status = f(st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row)
+        if status >= 0:
+            self._check(status, float(st[0]), st[2:])
+        self._state = st
+        self._last = Outputs(float(st[0]), row)
         return self._last
 
     def run(self, duration: float, output_dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -305,8 +449,7 @@ class Simulator:
 
     def _integrate(self, h, n, n_out, out):
         f = _rk4_jit if self.jit else _rk4
-        nl = 0.0 if self.linear else 1.0
-        psi, t, q, rows, status = f(self.psi, self.t, self._state[2:].copy(), h, n, self._u(), nl,
+        psi, t, q, rows, status = f(self.psi, self.t, self._state[2:].copy(), h, n, self._u(), self._nl,
                                     self.model.data, n_out, out)
         self._check(status, t, q)
         self._state = np.concatenate([[t, psi], q])

@@ -8,30 +8,126 @@ structure). The full numeric state (time, azimuth, modal state) is saved and res
 
 Errors never raise out of a setter (pythonfmu turns that into fmi2Fatal): a bad value is logged and the next
 doStep returns fmi2Discard with the reason; a step that would diverge returns fmi2Discard too.
+
+Speed and the kernel cache. By default (use_numba = true) the kernels are compiled with numba. A host extracts the
+FMU to a new folder every time, and numba keys its on-disk cache by the source folder, so at instantiation the
+packages of the resources (blade_sim, and viewers and mcap for recordings) are copied once per content to
+``$BLADE_SIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/blade-sim`` or ``~/.cache/blade-sim``, in a folder
+``<version>-<SHA-256 of the files>`` with fixed file times, and imported from there; numba's cache files sit
+beside them and persist. What a host sees: the first instantiation on a machine (per user and FMU build) spends
+__FIRST__ in exitInitializationMode compiling (the step, the outputs and the periodic solution of Eq. 29);
+later ones, of any extraction, take __LATER__ from fmi2Instantiate to the end of initialization, and a doStep of
+10 ms with inputs set and outputs read costs about __STEP__ (about __X__ real time in fmpy). ``blade-sim fmu build
+--warm-cache`` does the first compilation at build time. Old cache folders can be deleted at any time. Without
+numba, or when the cache folder cannot be written, the numpy kernels run (about 40x slower; logged as a warning);
+use_numba = false chooses them. The outputs are the same either way to about 1e-13.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import sys
 import tomllib
 import warnings
 from pathlib import Path
 from xml.etree.ElementTree import SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.enums import Fmi2Status
-from pythonfmu.default_experiment import DefaultExperiment
+_PACKAGES = ("blade_sim", "viewers", "mcap")  # the packages this FMU carries in its resources
+_FIXED_MTIME = 946684800  # 2000-01-01: the file times of the cached copy do not depend on when it was made
 
-import blade_sim
+
+def _cache_base() -> Path:
+    env = os.environ.get("BLADE_SIM_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "blade-sim"
+
+
+def _stable_copy(resources: Path):
+    """Copy the packages of the resources folder, once per content, to <cache>/<version>-<hash>/ and return that
+    folder, or (None, reason).
+
+    Every instantiation extracts the FMU to a new folder; numba keys its on-disk cache by the source folder (the
+    index sits in the folder's __pycache__, or under a hash of its path), so a compiled kernel would never be found
+    again. The copy has a path that depends only on the content (blade_sim's version and a SHA-256 of every file of
+    the packages), fixed file times, and is made atomically (a temporary folder renamed), so that concurrent
+    instantiations agree and numba finds what an earlier one compiled."""
+    try:
+        h = hashlib.sha256()
+        files = []
+        for pkg in _PACKAGES:
+            root = resources / pkg
+            if not root.is_dir():
+                continue
+            for dirpath, dirnames, filenames in os.walk(root):
+                dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
+                for f in sorted(filenames):
+                    if f.endswith((".pyc", ".nbi", ".nbc")):
+                        continue
+                    path = Path(dirpath) / f
+                    rel = path.relative_to(resources).as_posix()
+                    data = path.read_bytes()
+                    h.update(rel.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+                    files.append((rel, data))
+        version = "unknown"
+        for line in (resources / "blade_sim" / "__init__.py").read_text().splitlines():
+            if line.startswith("__version__"):
+                version = line.split("=", 1)[1].strip().strip("\"'")
+        base = _cache_base()
+        target = base / f"{version}-{h.hexdigest()[:20]}"
+        if (target / "COMPLETE").exists():
+            return target, None
+        base.mkdir(parents=True, exist_ok=True)
+        import tempfile
+
+        tmp = Path(tempfile.mkdtemp(prefix=".tmp-", dir=base))
+        try:
+            for rel, data in files:
+                path = tmp / rel
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(data)
+                os.utime(path, (_FIXED_MTIME, _FIXED_MTIME))
+            (tmp / "COMPLETE").write_text(f"blade_sim {version}, the packages of BladeSim.fmu's resources\n")
+            try:
+                os.rename(tmp, target)
+            except OSError:  # another process made it first
+                if not (target / "COMPLETE").exists():
+                    raise
+        finally:
+            if tmp.exists():
+                import shutil
+
+                shutil.rmtree(tmp, ignore_errors=True)
+        return target, None
+    except (OSError, ValueError) as e:  # an unwritable cache: the resources folder, the numpy kernels
+        return None, f"cannot write the kernel cache under {_cache_base()} ({e})"
+
+
+_CACHE_DIR, _CACHE_PROBLEM = None, None
+if "blade_sim" not in sys.modules and not os.environ.get("BLADE_SIM_FMU_NO_CACHE"):
+    # only when this module is the FMU's (resources/blade_sim beside it) and no blade_sim is loaded yet
+    _res = Path(__file__).resolve().parent
+    if (_res / "blade_sim" / "__init__.py").exists():
+        _CACHE_DIR, _CACHE_PROBLEM = _stable_copy(_res)
+        if _CACHE_DIR is not None:
+            sys.path.insert(0, str(_CACHE_DIR))
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String  # noqa: E402
+from pythonfmu.enums import Fmi2Status  # noqa: E402
+from pythonfmu.default_experiment import DefaultExperiment  # noqa: E402
+
+import blade_sim  # noqa: E402
 # Everything is imported here, when the host loads the slave: a second FMU instance in the same process reuses
 # these modules even after the first instance's resources folder is gone.
-from blade_sim.equations import Inputs, build_model
-from blade_sim.equilibrium import periodic_solution
-from blade_sim.errors import InputError
-from blade_sim.loads import OUTPUT_NAMES, OUTPUT_UNITS
-from blade_sim.scenario import load_scenario, scenario_from_dict, scenario_toml
-from blade_sim.simulate import SimulationDiverged, Simulator
+from blade_sim.equations import KERNEL_BACKEND, Inputs, build_model  # noqa: E402
+from blade_sim.equilibrium import periodic_solution  # noqa: E402
+from blade_sim.errors import InputError  # noqa: E402
+from blade_sim.loads import OUTPUT_NAMES, OUTPUT_UNITS  # noqa: E402
+from blade_sim.scenario import load_scenario, scenario_from_dict, scenario_toml  # noqa: E402
+from blade_sim.simulate import SimulationDiverged, Simulator  # noqa: E402
 
 _DESCR = {
     "tip_flap": "tip flap deflection, downwind positive",
@@ -56,6 +152,7 @@ _DESCR = {
     "aero_power": "aerodynamic power of this blade",
 }
 _STATE_ONLY = {"tip_flap", "tip_lag", "tip_torsion", "azimuth"}  # no direct dependency on the inputs
+_COMPILE_S = 40  # s, the first compilation of the kernels on a host (measured: see the module docstring)
 _INPUTS = (  # name, unit, start, description
     ("V0", "m/s", 0.10 * 4 * math.pi / 3 * 19.0, "wind speed at hub height"),
     ("shear_exponent", "1", 0.15, "power-law shear exponent alpha (Eq. 13)"),
@@ -66,6 +163,8 @@ _INPUTS = (  # name, unit, start, description
     ("hub_vel_fa", "m/s", 0.0, "hub velocity fore-aft"),
     ("hub_vel_ss", "m/s", 0.0, "hub velocity side-side"),
 )
+_INPUT_NAMES = tuple(n for n, *_ in _INPUTS[:4]) + ("nu",) + tuple(n for n, *_ in _INPUTS[4:])  # Inputs' order
+_VAL_INDEX = {n: i for i, n in enumerate(_INPUT_NAMES)}
 
 
 class BladeSim(Fmi2Slave):
@@ -86,15 +185,18 @@ class BladeSim(Fmi2Slave):
         self.n_modes = 1
         self.max_substep_deg = 1.0
         self.azimuth_offset_deg = 0.0
-        self.use_numba = False
+        self.use_numba = True
         self.induced = "initial"
         self.recording = ""
         self._sink = None
         self._rows = []
-        self._in = {name: float(start) for name, _, start, _ in _INPUTS}
+        # the inputs in the order of the simulator's input values (blade_sim.equations.Inputs, nu = 0 there)
+        self._vals = [float(start) for _, _, start, _ in _INPUTS]
+        self._vals.insert(4, 0.0)
         self._sim = None
         self._pending = []  # errors found by setters, reported by the next doStep
         self._out_cache = None
+        self._catch_all = True
         self._t0 = 0.0
         self._units = {}
         par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
@@ -117,18 +219,24 @@ class BladeSim(Fmi2Slave):
                                       **par))
         self.register_variable(String("recording", description="MCAP file this instance logs its samples to "
                                       "(blade_sim's Sink interface, viewers.mcap_sink); empty: no recording", **par))
-        self.register_variable(Boolean("use_numba", description="compile the kernels with numba if the host "
-                                       "has it (about 30 s of compilation at the first instantiation)", **par))
+        self.register_variable(Boolean("use_numba", description="compiled kernels (numba, if the host has it): "
+                                       "compiled once per machine and blade-sim version into a cache (about "
+                                       f"{_COMPILE_S} s), loaded from it later; false: numpy kernels, about 40x "
+                                       "slower", **par))
+        self._in_index = {}  # value reference -> index in _vals
+        self._out_index = {}  # value reference -> index in OUTPUT_NAMES
         for name, unit, _, descr in _INPUTS:
             self._units[name] = unit
-            self.register_variable(Real(name, description=descr, causality=Fmi2Causality.input,
-                                        variability=Fmi2Variability.continuous,
-                                        getter=(lambda n=name: self._in[n]), setter=self._input_setter(name)))
-        for name, unit in zip(OUTPUT_NAMES, OUTPUT_UNITS):
+            v = Real(name, description=descr, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                     getter=(lambda n=name: self._vals[_VAL_INDEX[n]]), setter=self._input_setter(name))
+            self.register_variable(v)
+            self._in_index[v.value_reference] = _VAL_INDEX[name]
+        for i, (name, unit) in enumerate(zip(OUTPUT_NAMES, OUTPUT_UNITS)):
             self._units[name] = unit.replace(" ", ".")
-            self.register_variable(Real(name, description=_DESCR[name],
-                                        causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                                        getter=(lambda n=name: self._output(n))))
+            v = Real(name, description=_DESCR[name], causality=Fmi2Causality.output,
+                     variability=Fmi2Variability.continuous, getter=(lambda n=name: self._output(n)))
+            self.register_variable(v)
+            self._out_index[v.value_reference] = i
 
     # --- setters that never raise ---
     def _param_setter(self, name):
@@ -141,13 +249,65 @@ class BladeSim(Fmi2Slave):
         return setter
 
     def _input_setter(self, name):
+        i = _VAL_INDEX[name]
+
         def setter(value):
-            self._in[name] = value
+            self._vals[i] = value
             self._out_cache = None
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 self.log(f"input {name} must be a finite number, got {value!r}: the next doStep is discarded",
                          Fmi2Status.error)
         return setter
+
+    @property
+    def _in(self) -> dict:
+        """The inputs by name (a copy)."""
+        return {name: self._vals[_VAL_INDEX[name]] for name, *_ in _INPUTS}
+
+    # fmi2SetReal / fmi2GetReal: the inputs and outputs directly (pythonfmu's generic versions call a getter or
+    # setter per variable), everything else through pythonfmu
+    def set_real(self, vrs, values):
+        index = self._in_index
+        vals = self._vals
+        for vr, value in zip(vrs, values):
+            i = index.get(vr)
+            if i is None:
+                super().set_real([vr], [value])
+                continue
+            vals[i] = value
+            self._out_cache = None
+            if not (type(value) is float and value - value == 0.0):  # noqa: E721 - not a finite float
+                if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                    self.log(f"input {_INPUT_NAMES[i]} must be a finite number, got {value!r}: the next doStep is "
+                             "discarded", Fmi2Status.error)
+
+    def get_real(self, vrs):
+        index = self._out_index
+        try:
+            ii = [index[vr] for vr in vrs]
+        except KeyError:
+            return super().get_real(vrs)
+        out = self._outputs_list()
+        return [out[i] for i in ii]
+
+    def _outputs_list(self) -> list:
+        if self._sim is None:
+            return [0.0] * len(OUTPUT_NAMES)
+        if self._out_cache is None:
+            try:
+                if self._catch_all or self._sim.needs_operating_point(self._vals):
+                    with warnings.catch_warnings(record=True) as caught:
+                        warnings.simplefilter("always")
+                        out = self._sim.outputs_with_values(self._vals)
+                    for w in caught:
+                        self.log(str(w.message), Fmi2Status.warning)
+                else:
+                    out = self._sim.outputs_with_values(self._vals)
+                self._out_cache = out.values.tolist()
+            except InputError as e:
+                self.log(f"outputs with the current inputs: {e}", Fmi2Status.warning)
+                self._out_cache = self._sim.outputs.values.tolist()
+        return self._out_cache
 
     # --- life cycle ---
     def setup_experiment(self, start_time, stop_time, tolerance):
@@ -200,7 +360,17 @@ class BladeSim(Fmi2Slave):
         blade = sc.blade.with_(precone=beta)
         opts = replace(sc.options, n_modes=n, precone=beta, shadow_amplitude=float(self.shadow_amplitude),
                        x_A=float(self.x_A_over_l) * blade.length)
-        model = build_model(blade, opts, sc.turbine, jit=bool(self.use_numba))
+        jit = bool(self.use_numba)
+        if jit and KERNEL_BACKEND != "numba":
+            self.log("use_numba: numba is not installed on this host, the numpy kernels run (about 40x slower)",
+                     Fmi2Status.warning)
+            jit = False
+        elif jit and _CACHE_PROBLEM:
+            self.log(f"use_numba: {_CACHE_PROBLEM}; the numpy kernels run (about 40x slower) instead of compiling "
+                     "for about a minute at every instantiation", Fmi2Status.warning)
+            jit = False
+        self._catch_all = not jit  # numpy kernels can issue floating-point warnings
+        model = build_model(blade, opts, sc.turbine, jit=jit)
         psi0 = math.radians(self.azimuth_offset_deg)
         if self.induced not in ("initial", "momentum", "none"):
             raise InputError("BladeSim", "induced", f"must be 'initial', 'momentum' or 'none', got {self.induced!r}")
@@ -211,6 +381,7 @@ class BladeSim(Fmi2Slave):
             state = sim.get_state()
             state[2:] = ps.q0
             sim.set_state(state)
+        sim.prepare()  # compiles (or loads) the step now, in initialization, not in the first doStep
         self._sim = sim
         self._out_cache = None
         if self.recording:
@@ -254,34 +425,36 @@ class BladeSim(Fmi2Slave):
             self._sink = None
 
     def _inputs(self) -> Inputs:
-        return Inputs(V0=self._in["V0"], shear_exponent=self._in["shear_exponent"],
-                      inclination=self._in["inclination"], theta_GS=self._in["theta_GS"],
-                      hub_acc_fa=self._in["hub_acc_fa"], hub_acc_ss=self._in["hub_acc_ss"],
-                      hub_vel_fa=self._in["hub_vel_fa"], hub_vel_ss=self._in["hub_vel_ss"])
+        return Inputs(*self._vals)
 
     def do_step(self, current_time, step_size):
-        if self._pending:
-            self.log("; ".join(self._pending), Fmi2Status.error)
-            return False
-        if self._sim is None:
-            self.log("not initialized", Fmi2Status.error)
-            return False
-        if not (math.isfinite(step_size) and step_size > 0):
-            self.log(f"communication step must be > 0 s, got {step_size!r}", Fmi2Status.error)
+        sim = self._sim
+        if self._pending or sim is None or not (step_size > 0 and math.isfinite(step_size)):
+            if self._pending:
+                self.log("; ".join(self._pending), Fmi2Status.error)
+            elif sim is None:
+                self.log("not initialized", Fmi2Status.error)
+            else:
+                self.log(f"communication step must be > 0 s, got {step_size!r}", Fmi2Status.error)
             return False
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                self._sim.step(float(step_size), self._inputs())
-            for w in caught:  # to the FMI logger, not the host's stderr
-                self.log(str(w.message), Fmi2Status.warning)
+            if self._catch_all or sim.needs_operating_point(self._vals):
+                # a warning can occur (numpy's floating-point warnings, the operating point's): to the FMI logger,
+                # not the host's stderr
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    out = sim.step_values(float(step_size), self._vals)
+                for w in caught:
+                    self.log(str(w.message), Fmi2Status.warning)
+            else:  # compiled kernels and the operating point kept: nothing can warn
+                out = sim.step_values(float(step_size), self._vals)
         except InputError as e:
             self.log(f"step at t = {current_time:g} s refused: {e}", Fmi2Status.error)
             return False
         except SimulationDiverged as e:
             self.log(str(e), Fmi2Status.error)
             return False
-        self._out_cache = self._sim.outputs.values
+        self._out_cache = out.values.tolist()
         if self._sink is not None:
             self._rows.append(self._row())
             if self._rows[-1][0] - self._rows[0][0] >= 0.5:  # a batch every half second of simulated time
@@ -289,15 +462,7 @@ class BladeSim(Fmi2Slave):
         return True
 
     def _output(self, name: str) -> float:
-        if self._sim is None:
-            return 0.0
-        if self._out_cache is None:
-            try:
-                self._out_cache = self._sim.outputs_with(self._inputs()).values
-            except InputError as e:
-                self.log(f"outputs with the current inputs: {e}", Fmi2Status.warning)
-                self._out_cache = self._sim.outputs.values
-        return float(self._out_cache[OUTPUT_NAMES.index(name)])
+        return float(self._outputs_list()[OUTPUT_NAMES.index(name)])
 
     # --- FMU state: the full numeric state, not only the registered variables ---
     def _get_fmu_state(self):
@@ -308,7 +473,8 @@ class BladeSim(Fmi2Slave):
         return st
 
     def _set_fmu_state(self, state):
-        self._in = dict(state["inputs"])
+        for name, value in state["inputs"].items():
+            self._vals[_VAL_INDEX[name]] = value
         self._pending = list(state["pending"])
         if self._sim is not None and "sim" in state:
             import numpy as np

@@ -13,6 +13,10 @@ def _build(args) -> int:
 
     p = build_fmu(args.output)
     print(f"wrote {p}")
+    if args.warm_cache:
+        from .build import warm_cache
+
+        print(f"compiled kernels cached in {warm_cache(p)}")
     if not args.no_crosscheck:
         for f in write_crosscheck(p.parent):
             print(f"wrote {f}")
@@ -145,6 +149,9 @@ def register(sub) -> None:
     b.add_argument("-o", "--output", default="BladeSim.fmu", metavar="PATH", help="FMU file or folder")
     b.add_argument("--no-validate", action="store_true", help="skip fmpy's validation")
     b.add_argument("--no-crosscheck", action="store_true", help="skip BladeSim_in/_ref.csv, _ref.opt")
+    b.add_argument("--warm-cache", action="store_true", help="instantiate the FMU once in a fresh interpreter, so "
+                   "that the compiled kernels of this build are in this machine's cache (the first instantiation "
+                   "of a host then takes about a second instead of compiling)")
     b.set_defaults(func=_build)
     s = fsub.add_parser("ssp", help="build the two-bladed rotor + tower + controller system (SSP)")
     s.add_argument("-o", "--output", default="Mod0Rotor.ssp", metavar="PATH", help="SSP file")

@@ -79,31 +79,38 @@ def direct_simulator():
     return sim
 
 
-def test_outputs_equal_the_direct_simulator(fmu_path):
+@pytest.mark.parametrize("use_numba", [True, False])
+def test_outputs_equal_the_direct_simulator(fmu_path, use_numba):
     sim = direct_simulator()
     rng = np.random.default_rng(2)
     inputs = [Inputs(V0=8.0 + rng.normal(), theta_GS=0.01 * rng.normal(), hub_acc_fa=0.2 * rng.normal(),
                      hub_acc_ss=0.2 * rng.normal(), hub_vel_fa=0.05 * rng.normal()) for _ in range(60)]
-    ref = [sim.step(0.01, u).values.copy() for u in inputs]
+    ref, ref_before = [], []
+    for u in inputs:  # the outputs with the new inputs before the step (direct feedthrough), then after it
+        ref_before.append(sim.outputs_with(u).values.copy())
+        ref.append(sim.step(0.01, u).values.copy())
     s, vr, unz = _instance(fmu_path, "b1", [])
+    s.setBoolean([vr["use_numba"]], [use_numba])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
     out_vrs = [vr[n] for n in OUTPUT_NAMES]
-    got = []
+    got, got_before = [], []
     t = 0.0
     for u in inputs:
         s.setReal([vr[k] for k in ("V0", "theta_GS", "hub_acc_fa", "hub_acc_ss", "hub_vel_fa")],
                   [u.V0, u.theta_GS, u.hub_acc_fa, u.hub_acc_ss, u.hub_vel_fa])
+        got_before.append(s.getReal(out_vrs))
         s.doStep(t, 0.01)
         t += 0.01
         got.append(s.getReal(out_vrs))
     s.terminate()
     s.freeInstance()
     shutil.rmtree(unz, ignore_errors=True)
-    ref, got = np.array(ref), np.array(got)
-    scale = np.maximum(np.abs(ref).max(axis=0), 1e-30)
-    assert np.max(np.abs(got - ref) / scale) < 1e-12
+    for r, g in ((ref, got), (ref_before, got_before)):
+        r, g = np.array(r), np.array(g)
+        scale = np.maximum(np.abs(r).max(axis=0), 1e-30)
+        assert np.max(np.abs(g - r) / scale) < 1e-12
 
 
 def test_fmu_state_replays_bit_identically(fmu_path):
@@ -162,23 +169,116 @@ def test_bad_input_is_logged_and_discarded_without_crashing(fmu_path):
     shutil.rmtree(unz, ignore_errors=True)
 
 
+def _fresh_process(code, cwd, env=None, timeout=900):
+    import os
+
+    e = dict(os.environ)
+    e.update(env or {})
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, timeout=timeout, env=e)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+# a fresh interpreter that runs the FMU with a logger and prints its messages, the package it ran and two outputs
+_RUN_FMU = """
+import shutil, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+fmu, start = sys.argv[1], eval(sys.argv[2])
+def logger(env, inst, status, category, message):
+    print('LOG', status, message.decode())
+cb = fmi2CallbackFunctions()
+cb.logger = fmi2CallbackLoggerTYPE(logger)
+cb.allocateMemory = defaultCallbacks.allocateMemory
+cb.freeMemory = defaultCallbacks.freeMemory
+unz = extract(fmu)
+md = read_model_description(unz)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+s = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier="BladeSim", instanceName="fresh")
+s.instantiate(callbacks=cb, loggingOn=True)
+for k, v in start.items():
+    (s.setBoolean if isinstance(v, bool) else s.setString)([vr[k]], [v])
+s.setupExperiment(startTime=0.0)
+s.enterInitializationMode()
+s.exitInitializationMode()
+t = 0.0
+for _ in range(50):
+    s.doStep(t, 0.01)
+    t += 0.01
+import blade_sim
+from blade_sim.simulate import Simulator
+print('PACKAGE', blade_sim.__file__)
+print('VALUES', *s.getReal([vr['azimuth'], vr['hub_FZ']]))
+s.terminate()
+s.freeInstance()
+shutil.rmtree(unz, ignore_errors=True)
+"""
+
+
+def _run_fmu(fmu_path, tmp_path, start=None, env=None, prelude=""):
+    script = tmp_path / "run_fmu.py"
+    script.write_text(prelude + _RUN_FMU)
+    code = f"import sys; sys.argv = ['x', {str(fmu_path)!r}, {repr(start or {})!r}]; " \
+           f"exec(open({str(script)!r}).read())"
+    out = _fresh_process(code, tmp_path, env)
+    logs = [line for line in out.splitlines() if line.startswith("LOG")]
+    package = next(line.split(" ", 1)[1] for line in out.splitlines() if line.startswith("PACKAGE"))
+    az, fz = map(float, next(line for line in out.splitlines() if line.startswith("VALUES")).split()[1:])
+    assert az == pytest.approx(0.5 * 4 * math.pi / 3)  # 0.5 s at 40 rpm
+    assert 5e3 < fz < 2e4  # the rated thrust share of one blade, about 11 kN
+    return out, logs, package
+
+
 def test_simulate_fmu_in_a_fresh_process_uses_the_bundled_package(fmu_path, tmp_path):
-    """Outside the repository, in a new interpreter, the FMU's own copy of blade_sim runs it."""
+    """Outside the repository, in a new interpreter, the FMU's own copy of blade_sim runs it: the copy of its
+    resources in the user's cache (XDG_CACHE_HOME/blade-sim/<version>-<hash>)."""
     code = f"""
 import sys
 from fmpy import simulate_fmu
-res = simulate_fmu({str(fmu_path)!r}, stop_time=0.5, step_size=0.01, output=['tip_flap', 'hub_FZ', 'azimuth'])
+res = simulate_fmu({str(fmu_path)!r}, stop_time=0.5, step_size=0.01, output=['tip_flap', 'hub_FZ', 'azimuth'],
+                   start_values={{'use_numba': False}})
 import blade_sim
 print(blade_sim.__file__)
 print(res['azimuth'][-1], res['hub_FZ'][-1])
 """
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
-    assert r.returncode == 0, r.stderr
-    path, vals = r.stdout.strip().splitlines()[-2:]
-    assert "resources" in path  # the FMU's copy, not the installed package
+    out = _fresh_process(code, tmp_path, {"XDG_CACHE_HOME": str(tmp_path / "cache")})
+    path, vals = out.strip().splitlines()[-2:]
+    assert Path(path).is_relative_to(tmp_path / "cache" / "blade-sim")  # the FMU's copy, not the installed package
+    assert (Path(path).parents[1] / "COMPLETE").exists()
     az, fz = map(float, vals.split())
     assert az == pytest.approx(0.5 * 4 * math.pi / 3)  # 0.5 s at 40 rpm
     assert 5e3 < fz < 2e4  # the rated thrust share of one blade, about 11 kN
+
+
+def test_numba_kernels_compile_once_and_load_from_the_cache_later(fmu_path, tmp_path):
+    """The default (use_numba = true): the first instantiation compiles into the cache, a later one, from another
+    extraction of the FMU, loads everything from it (numba's cache log: loaded, nothing saved). A scenario starting
+    at rest keeps the compilation to the step and outputs kernels."""
+    pytest.importorskip("numba")
+    scen = tmp_path / "rest.toml"
+    scen.write_text('blade = "builtin:mod0"\n\n[simulation]\ninitial = "rest"\n')
+    env = {"XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_DEBUG_CACHE": "1"}
+    first, logs1, pkg1 = _run_fmu(fmu_path, tmp_path, {"scenario": str(scen)}, env)
+    assert "data saved" in first
+    second, logs2, pkg2 = _run_fmu(fmu_path, tmp_path, {"scenario": str(scen)}, env)
+    assert pkg1 == pkg2 and Path(pkg1).is_relative_to(tmp_path / "cache" / "blade-sim")
+    assert "data loaded" in second and "data saved" not in second
+    assert not [m for m in logs1 + logs2 if "numpy kernels" in m]
+
+
+def test_an_unwritable_cache_falls_back_to_the_numpy_kernels(fmu_path, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    _, logs, package = _run_fmu(fmu_path, tmp_path, env={"BLADE_SIM_CACHE_DIR": str(blocker / "cache")})
+    assert "resources" in package
+    assert any("cannot write the kernel cache" in m and "numpy kernels" in m for m in logs)
+
+
+def test_a_host_without_numba_runs_the_numpy_kernels(fmu_path, tmp_path):
+    _, logs, package = _run_fmu(fmu_path, tmp_path, env={"XDG_CACHE_HOME": str(tmp_path / "cache")},
+                                prelude="import sys\nsys.modules['numba'] = None\n")
+    assert Path(package).is_relative_to(tmp_path / "cache")
+    assert any("numba is not installed" in m for m in logs)
 
 
 def test_unknown_scenario_file_is_reported_and_discards(fmu_path):
