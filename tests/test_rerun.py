@@ -279,7 +279,7 @@ def test_write_cost(run, tmp_path, capsys):
 
 def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     """write() buffers; the buffer goes to rerun when it holds flush_seconds of simulated time (or flush_wall of
-    wall time, or 8192 samples), at flush() and at close(): the file holds every sample either way."""
+    wall time, or 16384 samples), at flush() and at close(): the file holds every sample either way."""
     keep = run["keep"]
     path = tmp_path / "buffered.rrd"
     sink = RerunSink(path, flush_seconds=1e9, flush_wall=1e9)

@@ -22,9 +22,9 @@ Entities:
 - ``blade/elastic_axis`` (LineStrips3D): the deflected elastic axis, one strip per row of ``strip_points`` points
   (default 21: every other one of the 41 stations of ``run_info``, root and tip included, ``strip_stations``; the
   axis is a smooth combination of the mode shapes, and 21 points draw it as well as 41 at half the bytes) at every
-  ``strip_every``-th sample counted over the whole run (default 8: every 8 deg of azimuth at the default 1 deg
-  output, 45 strips a revolution, 30 a simulated second at 40 rpm), deflections times ``display_scale`` (default
-  10).
+  ``strip_every``-th sample counted over the whole run (default 12: every 12 deg of azimuth at the default 1 deg
+  output, 30 strips a revolution, 20 a simulated second at 40 rpm; it was 4, then 8, before the cost of logging
+  was cut: at 8 the strips were a third of the sink's cost), deflections times ``display_scale`` (default 10).
 - ``blade/undeformed`` (LineStrips3D): the undeflected, preconed axis (2 points) at the same rows.
 - ``scene/hub`` (Points3D, static): the hub centre at the origin, radius hub_offset / 2.
 - ``scene/tower`` (LineStrips3D, static): from the hub centre down to the ground, length hub_height along +X.
@@ -45,13 +45,17 @@ psi_0 the first sample's azimuth of the recording).
 
 Batching (the cost of logging): ``write`` only buffers the batch (the scalar columns, and the states at the strip
 rows); the buffer is sent with one ``rr.send_columns`` per entity (6 calls) when it holds ``flush_seconds`` of
-simulated time (default 10 s, about 6.7 revolutions at 40 rpm, 2400 samples at 1 deg), when its first sample was
+simulated time (default 30 s, 20 revolutions at 40 rpm, 7200 samples at 1 deg; it was 10 s: every flush costs
+about 0.2-0.3 ms, 6 calls and as many chunks, 0.1-0.2 us a sample at 10 s), when its first sample was
 buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
-8192 samples, at ``flush()`` and at ``close()`` (also after Ctrl-C). The columns are handed to rerun ready-made
+16384 samples, at ``flush()`` and at ``close()`` (also after Ctrl-C). The columns are handed to rerun ready-made
 (``rr.ComponentColumn`` of a ``ScalarBatch``; the strips as one arrow ListArray, where rerun's own conversion walks
 the strips in Python). At one ``send_columns`` per entity and revolution, with rerun's conversions, the sink cost
-about 6-9 us a sample; so about 1 us (``benchmarks/bench_logging.py``), plus about 10 ms per run (the recording
-stream, the blueprint, the static entities, the final flush). A process killed outright (SIGKILL) loses the
+about 6-9 us a sample; so, with 7 scalar entities and strips of 41 points every 8th sample, about 1.1-1.2 us
+(CPU: rerun encodes and writes its chunks on its own threads); as now about 0.8-1.0 us, three quarters of it the
+scalar rows (``benchmarks/bench_logging.py``), plus about 5-8 ms per run, most of it rerun's own (the recording
+stream and its file sink, about 1 ms; the default blueprint, which rerun logs into a store of its own, 2-3 ms;
+the 11 static entities, about 1.3 ms; closing the file, 1-2 ms). A process killed outright (SIGKILL) loses the
 buffered samples, at most ``flush_seconds`` of simulated time or ``flush_wall`` of wall time, on top of what rerun
 itself had not written yet (the .rrd then has no footer either way; the crash-safe recording is the MCAP one).
 
@@ -102,7 +106,7 @@ STRIP_ENTITIES = ("blade/elastic_axis", "blade/undeformed")
 STATIC_ENTITIES = ("scene/hub", "scene/tower", "info/scenario", "info/blade")
 TIMELINES = ("sim_time", "revolution")
 
-_MAX_ROWS = 8192  # the buffer is sent when it holds this many samples (chunks of a sensible size)
+_MAX_ROWS = 16384  # the buffer is sent when it holds this many samples (chunks of a sensible size)
 
 
 def _rr():
@@ -144,8 +148,8 @@ class RerunSink:
     """
 
     def __init__(self, path=None, *, spawn: bool = False, connect=None, application_id: str = "blade-sim",
-                 display_scale: float = 10.0, strip_every: int = 8, port: int = 9876, recording_id=None,
-                 flush_timeout: float = 60.0, flush_seconds: float = 10.0, flush_wall: float = 0.5,
+                 display_scale: float = 10.0, strip_every: int = 12, port: int = 9876, recording_id=None,
+                 flush_timeout: float = 60.0, flush_seconds: float = 30.0, flush_wall: float = 0.5,
                  strip_points: int = 21):
         if path is None and not spawn and not connect:
             raise ValueError("RerunSink needs a path (an .rrd file), spawn=True or a connect URL")
@@ -263,9 +267,10 @@ class RerunSink:
             self._send_strips(ts[a:a + _MAX_ROWS], ps[a:a + _MAX_ROWS], qs[a:a + _MAX_ROWS])
 
     def close(self) -> None:
-        """Send the buffer, flush and close the file (writing its footer) and the viewer connections. An
-        unreachable viewer is warned about, not raised: close() also runs after Ctrl-C and must not lose the
-        run's result."""
+        """Send the buffer, flush and close the file (writing its footer) and the viewer connections
+        (``disconnect``, which flushes a file sink itself; a viewer's connection is flushed first, waiting at
+        most ``flush_timeout`` s). An unreachable viewer is warned about, not raised: close() also runs after
+        Ctrl-C and must not lose the run's result."""
         if self.rec is None:
             return
         try:
