@@ -145,7 +145,7 @@ def main():
             print(f"instantiation and initialization (default, use_numba = true): first on a machine (numba "
                   f"compiles into the cache) {first['init']:.1f} s, later ones (loaded from it) {later['init']:.2f} s")
         for use_numba, label in ((None, "default (use_numba = true)"), (False, "use_numba = false (numpy)")):
-            reps = repeats if use_numba is None else 1
+            reps = repeats if use_numba is None else 2
             nn = n if use_numba is None else max(1, n // 10)  # the numpy kernels: a tenth of the run
             r = run_child(fmu, nn, reps, use_numba)
             mo = r["model"]

@@ -14,13 +14,14 @@ FMU to a new folder every time, and numba keys its on-disk cache by the source f
 packages of the resources (blade_sim, and viewers and mcap for recordings) are copied once per content to
 ``$BLADE_SIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/blade-sim`` or ``~/.cache/blade-sim``, in a folder
 ``<version>-<SHA-256 of the files>`` with fixed file times, and imported from there; numba's cache files sit
-beside them and persist. What a host sees: the first instantiation on a machine (per user and FMU build) spends
-__FIRST__ in exitInitializationMode compiling (the step, the outputs and the periodic solution of Eq. 29);
-later ones, of any extraction, take __LATER__ from fmi2Instantiate to the end of initialization, and a doStep of
-10 ms with inputs set and outputs read costs about __STEP__ (about __X__ real time in fmpy). ``blade-sim fmu build
---warm-cache`` does the first compilation at build time. Old cache folders can be deleted at any time. Without
-numba, or when the cache folder cannot be written, the numpy kernels run (about 40x slower; logged as a warning);
-use_numba = false chooses them. The outputs are the same either way to about 1e-13.
+beside them and persist (``BLADE_SIM_FMU_NO_CACHE=1`` imports from the resources instead). What a host sees: the
+first instantiation on a machine (per user and FMU build) spends about 80 s in exitInitializationMode compiling
+(the step, the outputs and the periodic solution of Eq. 29; measured on 2 shared cores); later ones, from any
+extraction, take about 1 s from fmi2Instantiate to the end of initialization, and a doStep of 10 ms with inputs
+set and outputs read costs about 35 us (about 280x real time in fmpy, benchmarks/bench_fmu.py).
+``blade-sim fmu build --warm-cache`` does the first compilation at build time. Old cache folders can be deleted
+at any time. Without numba, or when the cache folder cannot be written, the numpy kernels run (about 40x slower;
+logged as a warning); use_numba = false chooses them. The outputs are the same either way to about 1e-13.
 """
 
 from __future__ import annotations
@@ -152,7 +153,7 @@ _DESCR = {
     "aero_power": "aerodynamic power of this blade",
 }
 _STATE_ONLY = {"tip_flap", "tip_lag", "tip_torsion", "azimuth"}  # no direct dependency on the inputs
-_COMPILE_S = 40  # s, the first compilation of the kernels on a host (measured: see the module docstring)
+_COMPILE_S = 80  # s, the first compilation of the kernels on a host (measured: see the module docstring)
 _INPUTS = (  # name, unit, start, description
     ("V0", "m/s", 0.10 * 4 * math.pi / 3 * 19.0, "wind speed at hub height"),
     ("shear_exponent", "1", 0.15, "power-law shear exponent alpha (Eq. 13)"),
