@@ -203,9 +203,10 @@ def test_host_runs_bladesim_1000_steps_and_exits_cleanly(host, tmp_path):
         pytest.skip("this Python has no shared libpython to load into the C host")
     from fmpy import read_model_description, simulate_fmu
 
-    from fmu.build import build_fmu
+    from fmu.build import build_fmu, warm_cache
 
     fmu = build_fmu(tmp_path / "BladeSim.fmu")
+    warm_cache(fmu)  # numba's first compilation on a machine, outside the host's timeout
     unz = Path(extract(str(fmu), unzipdir=str(tmp_path / "unzipped")))
     md = read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
