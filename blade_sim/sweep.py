@@ -249,8 +249,9 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
     executor: any ``concurrent.futures`` executor; the points go to it in chunks (``analyze_points``: a chunk
     shares its model), ``chunk`` points each (default: the points split evenly, four chunks per worker of a
     process pool, one point per task otherwise). None: the first two points run here, timed; when the rest would take
-    longer than a process pool's start-up (about ``POOL_STARTUP`` s), they run on a process pool over the
-    machine's cores, otherwise here too (a 100-point V0 sweep takes a fraction of a second in one process).
+    longer than twice a process pool's start-up (``POOL_STARTUP_FORK`` where workers are forked, ``POOL_STARTUP``
+    where they are spawned), they run on a process pool over the machine's cores, one chunk a worker, otherwise
+    here too.
     n_steps: Magnus steps per revolution (``blade_sim.stability``)."""
     text = Path(scenario_path).read_text()
     source = str(scenario_path)
@@ -282,8 +283,12 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
             tick(1)
         todo = todo[2:]
         n_workers = min(len(todo), os.cpu_count() or 1)
-        if n_workers > 1 and per_point * len(todo) > POOL_STARTUP:
+        import multiprocessing
+
+        startup = POOL_STARTUP_FORK if multiprocessing.get_start_method() == "fork" else POOL_STARTUP
+        if n_workers > 1 and per_point * len(todo) > 2.0 * startup:
             executor = cf.ProcessPoolExecutor(max_workers=n_workers)
+            chunk = chunk or math.ceil(len(todo) / n_workers)  # one task a worker: each builds its model once
         else:
             executor = _Serial()
             chunk = 1
@@ -316,7 +321,8 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
     return SweepResult(name=name, rows=tuple(rows), trimmed=trimmed)
 
 
-POOL_STARTUP = 2.0  # s: start-up of a process pool's workers (interpreter, numpy, scipy, numba cache), measured ~1-2 s
+POOL_STARTUP = 2.0  # s: start-up of a spawned process pool's workers (interpreter, numpy, scipy, numba cache), ~1-2 s
+POOL_STARTUP_FORK = 0.05  # s: the same for forked workers (they inherit the loaded modules), measured 20-45 ms
 
 
 class _Serial(cf.Executor):
