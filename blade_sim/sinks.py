@@ -10,6 +10,7 @@ Units: SI; time t in s; psi in rad; the modal state q in the nondimensional coor
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -78,19 +79,28 @@ class Sink(Protocol):
     def close(self) -> None: ...
 
 
-def run_info(scenario, model, n_stations: int = 41) -> RunInfo:
-    """The RunInfo of a scenario's run with its model."""
+@functools.lru_cache(maxsize=None)
+def _versions() -> tuple:
+    """(package, version) of blade-sim and the packages it computes with, looked up once per process
+    (``importlib.metadata.version`` parses a package's metadata file: about 1-3 ms each, per run otherwise)."""
     from importlib.metadata import PackageNotFoundError, version
 
     from . import __version__
-    from .loads import OUTPUT_NAMES, OUTPUT_UNITS
 
-    versions = {"blade-sim": __version__}
+    out = [("blade-sim", __version__)]
     for pkg in ("numpy", "scipy", "numba"):
         try:
-            versions[pkg] = version(pkg)
+            out.append((pkg, version(pkg)))
         except PackageNotFoundError:
             pass
+    return tuple(out)
+
+
+def run_info(scenario, model, n_stations: int = 41) -> RunInfo:
+    """The RunInfo of a scenario's run with its model."""
+    from .loads import OUTPUT_NAMES, OUTPUT_UNITS
+
+    versions = dict(_versions())
     blade_text = ""
     src = getattr(scenario.blade, "source", "")
     try:

@@ -530,7 +530,7 @@ def _b64_array(desc: str, unit: str, shape: list, extra: str = "") -> dict:
 def _schema(title: str, desc: str, props: dict) -> bytes:
     return json.dumps({"$schema": "https://json-schema.org/draft/2020-12/schema", "title": title,
                        "description": desc, "type": "object", "properties": props,
-                       "required": list(props)}, indent=1).encode()
+                       "required": list(props)}, separators=(",", ":")).encode()  # C encoder: no indent
 
 
 def _field_desc(name: str) -> str:
