@@ -58,8 +58,8 @@ and its text) and one the plot messages (``_render_rows``) as whole MCAP message
 the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
 them, less its Python per message), the chunks compressed by zstd at level -7 (``zstd_level``, the fastest level
 that it accepts: zstd's negative levels do not entropy-code literals, so that on the base64 text, most of the
-bytes, they all give about the same size, -7 in about 60 % of the time of -1 and 40 % of level 3, zstd's default
-and mcap-python's, for a file about 30 % larger than level 3's, still smaller than format 1's; ``zstd_level=1``
+bytes, they all give about the same size, -7 in about 60 % of the time of -1 and 30 % of level 3, zstd's default
+and mcap-python's, for a file about 35 % larger than level 3's, still smaller than format 1's; ``zstd_level=1``
 gives level 3's size in about 60 % of its time). The kernels are compiled once per
 installation (about 6 s, cached in ``viewers/__pycache__``).
 
@@ -768,7 +768,7 @@ class McapSink:
     plot_per_rev: ``/plot`` messages per revolution (0: none); display_scale: factor on the deflections drawn in
     the scene (1: true scale); scene_points: points of the scene's elastic axis (21); chunk_bytes: the writer's
     byte limit per chunk (uncompressed); zstd_level: the zstd compression level (-7 by default, zstd's fastest:
-    in about 40 % of level 3's time, the file about 30 % larger; 1 gives level 3's size, zstd's default, in about
+    in about 30 % of level 3's time, the file about 35 % larger; 1 gives level 3's size, zstd's default, in about
     60 % of its time); buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of
     simulated time or the first waited flush_wall s of wall time (then the complete chunks go to disk).
     """
