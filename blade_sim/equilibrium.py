@@ -32,7 +32,8 @@ MAGNUS_STEPS = 32  # default Magnus steps per revolution (see floquet_pair)
 class PeriodicSolution:
     """q0: initial state of the periodic solution at psi0; Phi: monodromy matrix of the linear system;
     multipliers: its eigenvalues; residual: |q(psi0 + 2 pi) - q0| of the periodic solution integrated once more;
-    trace_integral: int tr L over the revolution (Liouville check); n_steps: RK4 steps; psi0: start azimuth."""
+    trace_integral: int tr L over the revolution (Liouville check; nan unless asked); n_steps: RK4 steps; psi0: start
+    azimuth."""
 
     q0: np.ndarray
     Phi: np.ndarray
@@ -49,28 +50,62 @@ def monodromy(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_steps: int
 
 
 def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_steps: int = 1440,
-                      min_distance: float = 1e-6) -> PeriodicSolution:
-    """The periodic solution of the linear system (Eqs. 27 and 29), see the module docstring.
+                      min_distance: float = 1e-6, trace: bool = False) -> PeriodicSolution:
+    """The periodic solution of the linear system (Eqs. 27 and 29) of the simulator's RK4 with n_steps a
+    revolution (the start from which a simulation at that step is periodic), see the module docstring.
 
-    Raises InputError when a multiplier is within ``min_distance`` of 1 (Eq. 27 has then no unique solution; the
-    test is on the multipliers, not on zeta).
+    Phi and q_p come from the simulator's own compiled RK4 (``blade_sim.simulate._rk4``, nothing else to compile):
+    the linear system is run one revolution from rest (q_p) and from each scaled unit state eps e_j (eps Phi e_j +
+    q_p; RK4 is linear on a linear system, so this is the RK4 fundamental matrix to rounding). ``trace``: also int tr L dpsi (the
+    trapezoid rule on the step starts, for the Liouville check). Raises InputError when a multiplier is within
+    ``min_distance`` of 1 (Eq. 27 has then no unique solution; the test is on the multipliers, not on zeta).
     """
-    F = fundamental(model, inputs, psi0=psi0, n_steps=n_steps)  # from rest: Phi and the forced response q_p
-    lam = np.linalg.eigvals(F.Phi)
+    from .simulate import _rk4, _rk4_jit
+
+    f = _rk4_jit if model.jit else _rk4
+    n = model.n_states
+    h = 2 * math.pi / n_steps
+    u = inputs.vector(psi0 / model.Omega)
+    none = np.empty((0, 20))
+
+    def rev(q):
+        r = f(float(psi0), psi0 / model.Omega, q, h, int(n_steps), u, 0.0, model.data, 0, none)
+        return r[2], r[4] < 0
+
+    eps = 1e-3  # unit states scaled to stay far inside the simulator's divergence limit (|q| < 1)
+    qp, ok = rev(np.zeros(n))
+    Phi = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = eps
+        qe, ok_j = rev(e)
+        ok = ok and ok_j
+        Phi[:, j] = (qe - qp) / eps
+    if not ok:  # a growing linear system: the RK4 fundamental matrix directly (no divergence check)
+        F = fundamental(model, inputs, psi0=psi0, n_steps=n_steps)
+        Phi, qp = F.Phi, F.q_end
+    lam = np.linalg.eigvals(Phi)
     dmin = float(np.min(np.abs(1.0 - lam)))
     if dmin < min_distance:
         raise InputError("floquet", "multipliers", f"a Floquet multiplier of the linear system is within {dmin:.2e} "
                          "of 1 (per-rev crossing): Eq. 27 has no unique periodic solution")
-    n = model.n_states
-    q0 = np.linalg.solve(np.eye(n) - F.Phi, F.q_end)
+    q0 = np.linalg.solve(np.eye(n) - Phi, qp)
     # periodicity check, independent of the algebra above: the orbit from q0 integrated once more on its own
-    from .simulate import _rk4, _rk4_jit
+    qe = rev(q0.copy())[0]
+    tr = math.nan
+    if trace:
+        from .equations import _kernel_jac_jit
 
-    f = _rk4_jit if model.jit else _rk4
-    _, _, qe, _, _ = f(float(psi0), psi0 / model.Omega, q0.copy(), 2 * math.pi / n_steps, int(n_steps),
-                       inputs.vector(psi0 / model.Omega), 0.0, model.data, 0, np.empty((0, 20)))
-    return PeriodicSolution(q0=q0, Phi=F.Phi, multipliers=lam, residual=float(np.max(np.abs(qe - q0))),
-                            trace_integral=F.trace_integral, n_steps=int(n_steps), psi0=float(psi0))
+        kj = _kernel_jac_jit if model.jit else _kernel_jac
+        J = np.empty((n, n))
+        tr = 0.0
+        for k in range(n_steps):
+            psi = psi0 + k * h
+            u[_U_T] = psi / model.Omega
+            kj(psi, np.zeros(n), u, 0.0, model.data, J)
+            tr += h * float(np.trace(J))
+    return PeriodicSolution(q0=q0, Phi=Phi, multipliers=lam, residual=float(np.max(np.abs(qe - q0))),
+                            trace_integral=tr, n_steps=int(n_steps), psi0=float(psi0))
 
 
 def _fundamental(psi0, t0, h, n, u, kd, q0, linearized, P, orbit):

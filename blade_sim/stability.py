@@ -113,7 +113,7 @@ def stability(model: BladeModel, inputs: Inputs, *, linearized: bool = True, n_s
         fp = floquet_pair(model, inputs, linearized=linearized, n_steps=n_steps, min_distance=min_distance)
         Phi_L, tr_L, q0, resid = fp.Phi_L, fp.trace_L, fp.q0, fp.residual
     else:
-        ps = periodic_solution(model, inputs, n_steps=n_steps, min_distance=min_distance)  # Eqs. 26-29
+        ps = periodic_solution(model, inputs, n_steps=n_steps, min_distance=min_distance, trace=True)  # Eqs. 26-29
         Phi_L, tr_L, q0, resid = ps.Phi, ps.trace_integral, ps.q0, ps.residual
     lin = floquet(Phi_L, 2 * math.pi, trace_integral=tr_L, frequency_hint=hints, groups=groups)
     if np.max(lin.zeta) > 0:
