@@ -44,8 +44,9 @@ infinities, signed zeros, subnormals included) reads back bit-identically; in Py
 (``viewers.mcap_reader.decode_f8``). Why: written as decimal JSON text (format 1: %.17g of every float, 0.1 s
 messages, mcap-python's Writer) a sample cost 20-25 us, more than the simulation's own step (13-20 us per 1 deg
 sample on the machine measured): the text formatting, then zstd over twice the bytes, then about 5 us of Python per
-MCAP message. Format 2 costs about 1 us a sample, the display channels at their default rates and compression
-included (0.8-1.4 us on a shared 2-core machine; ``benchmarks/bench_logging.py`` prints the figures).
+MCAP message. Format 2 costs about 1 us a sample (0.8-1.2 us on a shared 2-core machine), the display channels at
+their default rates (about 0.2 us), compression (about 0.3 us) and writing the file (about 0.1 us) included
+(``benchmarks/bench_logging.py`` prints the figures).
 
 How the cost is kept low (per ``buffer_seconds`` of samples, not per sample): ``write`` queues its batch (a
 revolution, 360 samples, from simulate_scenario) until the queue spans ``buffer_seconds`` of simulated time (4 s
@@ -53,7 +54,7 @@ by default: every third revolution at 40 rpm) or its first batch waited ``flush_
 then the messages of all the complete groups of the queue are made at once; with numba (a dependency of blade_sim; without it the numpy
 versions run, taking about 1.7 times as long, and give the same sample messages) one compiled call makes the
 base64 text of all the sample messages (``_encode_samples``: a table of the 4096 character pairs of 12 bits,
-int64 arithmetic, about 1.5-3 GB/s), one the scenes (``_render_scene``: the deflected axis
+int64 arithmetic, loops over views from index 0, about 3-4 GB/s: 0.1 us a sample), one the scenes (``_render_scene``: the deflected axis
 and its text) and one the plot messages (``_render_rows``) as whole MCAP message records; the file is written by
 the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
 them, less its Python per message), the chunks compressed by zstd at level -7 (``zstd_level``, the fastest level
@@ -320,17 +321,21 @@ _B64_PAIRS = (_B64[64::2].astype(np.int64) + 256 * _B64[65::2].astype(np.int64))
 def _b64_into(src, i, j, tbl, pairs, out, pos) -> int:
     """Standard base64 (padded) of src[i:j] into out[pos:]; returns the end position. tbl: the 64 characters, then
     the 4096 character pairs of every 12 bits (``_B64``); pairs: those pairs as c0 + 256 c1 (``_B64_PAIRS``: one
-    load a pair; int64 arithmetic throughout, which numba compiles to about twice the speed of uint32's)."""
-    while i + 3 <= j:
-        x = (np.int64(src[i]) << 16) | (np.int64(src[i + 1]) << 8) | np.int64(src[i + 2])
+    load a pair). Compiled by numba, the loop runs over views from 0 (``range``), so that no index can be
+    negative and numba drops its wraparound checks: about 3 GB/s, 2-3 times the loop over i and pos themselves."""
+    n3 = (j - i) // 3
+    s = src[i:i + 3 * n3]
+    o = out[pos:pos + 4 * n3]
+    for k in range(n3):
+        x = (np.int64(s[3 * k]) << 16) | (np.int64(s[3 * k + 1]) << 8) | np.int64(s[3 * k + 2])
         h = pairs[x >> 12]
         lo = pairs[x & 4095]
-        out[pos] = h & 255
-        out[pos + 1] = h >> 8
-        out[pos + 2] = lo & 255
-        out[pos + 3] = lo >> 8
-        i += 3
-        pos += 4
+        o[4 * k] = h & 255
+        o[4 * k + 1] = h >> 8
+        o[4 * k + 2] = lo & 255
+        o[4 * k + 3] = lo >> 8
+    i += 3 * n3
+    pos += 4 * n3
     if j - i == 1:
         x = np.uint32(src[i]) << 16
         out[pos] = tbl[x >> 18]
