@@ -117,7 +117,10 @@ class Blade:
         from dataclasses import replace
 
         b = replace(self, **changes)
-        _check_arrays(b)
+        if any(k in self.FIELDS or k == "r" for k in changes):
+            _check_arrays(b)
+        else:  # the station arrays are this (checked) blade's
+            _check_scalars(b)
         return b
 
     def scaled(self, **factors: float) -> "Blade":
@@ -160,6 +163,11 @@ def _check_arrays(b: Blade) -> None:
     if np.any(np.abs(b.twist) > math.radians(90.0)):
         k = int(np.argmax(np.abs(b.twist) > math.radians(90.0)))
         raise InputError(src, f"stations.twist_deg[{k}]", f"must lie in [-90, 90] deg, got {math.degrees(b.twist[k])!r}")
+    _check_scalars(b)
+
+
+def _check_scalars(b: Blade) -> None:
+    src = b.source
     if not (math.isfinite(b.hub_offset) and b.hub_offset >= 0.0):
         raise InputError(src, "blade.hub_offset", f"must be a finite number >= 0 m, got {b.hub_offset!r}")
     if not (math.isfinite(b.precone) and abs(b.precone) <= math.radians(30.0)):

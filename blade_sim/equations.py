@@ -396,6 +396,23 @@ def _structural_forces_loop(x, xd, c2t, s2t, ax, ay, az, nl, kd):
     return F
 
 
+def _structural_jacobian(x, xd, c2t, s2t, ax, nl, kd, Ja):
+    """d/d(x, x') of ``_structural_forces`` into Ja (3N, 6N): -K(theta_GS, a_x) + nl C x' and -G + nl C x, the
+    matrices of the same expression (tested against central differences of the kernel)."""
+    n3 = x.shape[0]
+    cm = c2t - 1.0
+    for i in range(n3):
+        for j in range(n3):
+            kx = -(kd.K0[i, j] + cm * kd.Kc[i, j] + s2t * kd.Ks[i, j] + ax * kd.KT[i, j])
+            gx = -kd.G[i, j]
+            if nl != 0.0:
+                for k in range(n3):
+                    kx += nl * kd.Ccor[i, j, k] * xd[k]  # d/dx_j of C_ijk x_j x'_k
+                    gx += nl * kd.Ccor[i, k, j] * x[k]   # d/dx'_j of C_ikj x_k x'_j
+            Ja[i, j] = kx
+            Ja[i, n3 + j] = gx
+
+
 def _fields(psi, u, kd):
     """cos 2theta_GS, sin 2theta_GS and the field accelerations (gravity g X and -a_hub) per unit mass in the blade
     frame, normalized by Omega^2 l: (c2t, s2t, a_x, a_y, a_z)."""
@@ -436,8 +453,8 @@ def _kernel(psi, q, u, nl, kd):
 
 def _kernel_jac(psi, q, u, nl, kd, J):
     """q' = F(q) as ``_kernel``, and its Jacobian d(q')/dq (6N x 6N) into J: L(psi) when nl = 0, L + dN/dq(q) when
-    nl = 1 (Eqs. 26 and 32). Exact: the structural part by central differences of ``_structural_forces`` with unit
-    steps (it is quadratic), the aerodynamic part by ``_aero_jacobian``."""
+    nl = 1 (Eqs. 26 and 32). Exact: the structural part from its matrices (``_structural_jacobian``), the
+    aerodynamic part by ``_aero_jacobian``."""
     sc = kd.sc
     n3 = 3 * int(sc[_S_N])
     n = 2 * n3
@@ -446,20 +463,7 @@ def _kernel_jac(psi, q, u, nl, kd, J):
     xd = q[n3:].copy()
     F = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
     Ja = np.zeros((n3, n))
-    for k in range(n3):
-        x[k] += 1.0
-        fp = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
-        x[k] -= 2.0
-        fm = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
-        x[k] += 1.0
-        xd[k] += 1.0
-        gp = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
-        xd[k] -= 2.0
-        gm = _structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
-        xd[k] += 1.0
-        for i in range(n3):
-            Ja[i, k] = 0.5 * (fp[i] - fm[i])
-            Ja[i, n3 + k] = 0.5 * (gp[i] - gm[i])
+    _structural_jacobian(x, xd, c2t, s2t, ax, nl, kd, Ja)
     if sc[_S_AERO] != 0.0:
         F = F + _aero_jacobian(psi, q, u, nl, kd, Ja)
     out = np.empty(n)
@@ -517,7 +521,8 @@ try:  # the same physics, compiled where numba is present: the per-point functio
     _structural_loop_jit = _inl(_structural_forces_loop)
     _fields_jit = _inl(_fields)
     _compiled = dict(_aero_forces=_aero_forces_loop_jit, _structural_forces=_structural_loop_jit,
-                     _fields=_fields_jit, _aero_jacobian=_aero_jacobian_loop_jit)
+                     _fields=_fields_jit, _aero_jacobian=_aero_jacobian_loop_jit,
+                     _structural_jacobian=_inl(_structural_jacobian))
     _kernel_inline = _inl(with_globals(_kernel, **_compiled))
     _kernel_jit = _jit(with_globals(_kernel, **_compiled))
     _kernel_jac_inline = _inl(with_globals(_kernel_jac, **_compiled))

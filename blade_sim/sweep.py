@@ -80,19 +80,39 @@ def scenario_with(text: str, source: str, name: str, value, data: dict | None = 
     return scenario_from_dict(data, source, text, Path(source).parent)
 
 
-def _model_key(sc) -> tuple:
-    """What the equations of a scenario depend on besides its operating values: the blade file (read once,
-    ``blade_sim.blade.load_blade``) with its precone, the model options and the turbine constants (a V0, pitch or
-    inclination sweep shares one model)."""
-    return (sc.blade.source, repr(sc.blade.precone), repr(sc.options), repr(sc.turbine))
+def _model_key(sc) -> str:
+    """What the equations of a scenario depend on besides its operating values, as a digest: the blade's station
+    data and scalars, the model options and the turbine constants (a V0, pitch or inclination sweep shares one
+    model)."""
+    import hashlib
+
+    b = sc.blade
+    h = hashlib.blake2b(digest_size=16)
+    for f in ("r",) + tuple(b.FIELDS):
+        h.update(np.ascontiguousarray(getattr(b, f), dtype=float).tobytes())
+    h.update(repr((b.hub_offset, b.precone, sc.options, sc.turbine)).encode())
+    return h.hexdigest()
+
+
+def _cache():
+    """The models and rigid rotors of recent sweep points in this process (a few; forked workers inherit them)."""
+    if len(_MODELS) > 16:
+        _MODELS.clear()
+    return _MODELS
+
+
+_MODELS: dict = {}
 
 
 def analyze_points(text: str, source: str, name: str, values, trimmed: bool = False, linearized: bool = True,
-                   n_steps: int | None = None) -> list[dict]:
+                   n_steps: int | None = None, _scenarios=None) -> list[dict]:
     """``analyze_point`` for several values in one task (one worker call): points that differ only in operating
-    values share the model (its modes and modal matrices are built once)."""
-    models: dict = {}
-    return [analyze_point(text, source, name, v, trimmed, linearized, n_steps, _models=models) for v in values]
+    values share the model (its modes and modal matrices are built once). ``_scenarios``: the points' scenarios
+    when the caller has validated them already (``sweep`` on its own process pool)."""
+    models = _cache()
+    scs = _scenarios if _scenarios is not None else [None] * len(values)
+    return [analyze_point(text, source, name, v, trimmed, linearized, n_steps, _models=models, _scenario=sc)
+            for v, sc in zip(values, scs)]
 
 
 def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool = False,
@@ -272,7 +292,7 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
 
     todo = list(range(len(values)))
     own = executor is None
-    models: dict = {}
+    models = _cache()
     if own:  # the first two points here; the second's time (with the first's model when shared) sets the plan
         per_point = 0.0
         for i in todo[:2]:
@@ -304,7 +324,8 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
                 chunk = max(1, math.ceil(len(todo) / (4 * workers))) if workers else 1
             parts = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
             futs = {executor.submit(analyze_points, text, source, name, [values[i] for i in part], trimmed,
-                                    linearized, n_steps): part for part in parts}
+                                    linearized, n_steps, *(([scenarios[i] for i in part],) if own else ())): part
+                    for part in parts}
             for f in cf.as_completed(futs):
                 for i, r in zip(futs[f], f.result()):
                     rows[i] = r
