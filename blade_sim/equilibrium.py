@@ -321,9 +321,19 @@ _C2 = 0.5 + math.sqrt(3.0) / 6.0
 def _omega(A1, A2, tau, h):
     """Fourth-order Magnus exponent over [0, tau] of A(s) linear through A1 = A(c1 h), A2 = A(c2 h): with
     A(s) = a + b s, Omega = a tau + b tau^2 / 2 - tau^3 / 12 [a, b] (tau = h: the classical two-point Gauss form)."""
+    a, b, c = _linear_parts(A1, A2, h)
+    return _omega_of(a, b, c, tau)
+
+
+def _linear_parts(A1, A2, h):
+    """a, b of A(s) = a + b s through the Gauss points, and their commutator [a, b]."""
     b = (A2 - A1) / ((_C2 - _C1) * h)
     a = A1 - _C1 * h * b
-    return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * (_mm(a, b) - _mm(b, a))
+    return a, b, _mm(a, b) - _mm(b, a)
+
+
+def _omega_of(a, b, c, tau):
+    return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * c
 
 
 def _magnus_linear(mesh, t0, u, kd):
@@ -355,9 +365,10 @@ def _magnus_linear(mesh, t0, u, kd):
                 trace += 0.5 * h * L[i, i]
                 for j in range(n):
                     A[i, j] = L[i, j]
-        sub[k, 0] = _expm(_omega(A1, A2, _C1 * h, h))
-        sub[k, 1] = _expm(_omega(A1, A2, _C2 * h, h))
-        sub[k, 2] = _expm(_omega(A1, A2, h, h))
+        a_, b_, c_ = _linear_parts(A1, A2, h)
+        sub[k, 0] = _expm(_omega_of(a_, b_, c_, _C1 * h))
+        sub[k, 1] = _expm(_omega_of(a_, b_, c_, _C2 * h))
+        sub[k, 2] = _expm(_omega_of(a_, b_, c_, h))
         M = _mm(sub[k, 2], M)
     return M, sub, trace
 
@@ -399,8 +410,11 @@ def _magnus_linearized(mesh, t0, u, kd, y0, sub, orbit):
 if numba is not None:
     _mm_jit = numba.njit(cache=True)(_mm)
     _expm_jit = numba.njit(cache=True)(with_globals(_expm, _mm=_mm_jit))
-    _omega_jit = numba.njit(cache=True)(with_globals(_omega, _mm=_mm_jit))
-    _mg = dict(_kernel_jac=_kernel_jac_inline, _expm=_expm_jit, _omega=_omega_jit, _mm=_mm_jit)
+    _lp_jit = numba.njit(cache=True)(with_globals(_linear_parts, _mm=_mm_jit))
+    _oo_jit = numba.njit(cache=True)(_omega_of)
+    _omega_jit = numba.njit(cache=True)(with_globals(_omega, _linear_parts=_lp_jit, _omega_of=_oo_jit))
+    _mg = dict(_kernel_jac=_kernel_jac_inline, _expm=_expm_jit, _omega=_omega_jit, _mm=_mm_jit,
+               _linear_parts=_lp_jit, _omega_of=_oo_jit)
     _magnus_linear_jit = numba.njit(cache=True)(with_globals(_magnus_linear, **_mg))
     _magnus_linearized_jit = numba.njit(cache=True)(with_globals(_magnus_linearized, **_mg))
 else:  # pragma: no cover

@@ -25,6 +25,7 @@ import math
 import numbers
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 
 import numpy as np
 import scipy.integrate
@@ -181,6 +182,25 @@ def monodromy(A: Callable, T: float, n: int | None = None, *, rtol: float = 1e-1
 
 
 # ----------------------------------------------------------------------------------------------------- floquet
+
+def _groups_cached(groups, n: int):
+    """_groups, remembered for read-only mappings of tuples (such as ``blade_sim.stability.mode_groups``): a sweep
+    passes the same groups for every point."""
+    if type(groups) is not MappingProxyType or not all(
+            isinstance(v, tuple) and all(isinstance(x, tuple) for x in v) for v in groups.values()):
+        return _groups(groups, n)
+    hit = _PARSED.get(id(groups))
+    if hit is not None and hit[0] is groups and hit[1] == n:
+        return hit[2]
+    parsed = _groups(groups, n)
+    if len(_PARSED) > 64:
+        _PARSED.clear()
+    _PARSED[id(groups)] = (groups, n, parsed)
+    return parsed
+
+
+_PARSED: dict = {}
+
 
 def _groups(groups, n: int):
     """Parse groups: label -> indices, or label -> (displacement indices, rate indices)."""
@@ -385,7 +405,7 @@ def floquet(Phi, T: float, *, trace_integral: float | None = None, frequency_hin
         if isinstance(trace_integral, bool) or not isinstance(trace_integral, numbers.Number) \
                 or not np.isfinite(trace_integral):
             raise InputError(_SRC, "trace_integral", f"must be a finite number, got {trace_integral!r}")
-    parsed = _groups(groups, n)
+    parsed = _groups_cached(groups, n)
 
     lam, V = scipy.linalg.eig(Phi)
     V = _unit_columns(V)

@@ -156,19 +156,24 @@ class RigidRotor:
             return B * cb * (pz @ w) - thrust_coefficient(a_ind) * 0.5 * rho * self.area * V0**2
 
         nu = 0.0
+        loads = None  # the loads at the final nu, when already computed
         if induced and V0 > 0:
             a_ind, flag = (float(v) for v in self._induction(V0, theta_GS))
             if flag == 2:
                 warnings.warn(f"V0 = {V0:.4g} m/s: the rotor thrust exceeds what momentum theory with Buhl's "
                               "correction can carry (axial induction clamped at 1)", RuntimeWarning, stacklevel=2)
-            elif flag == 0 and abs(residual(a_ind)) > 1e-9 * max(abs(residual(0.0)), 1.0):
-                a_ind = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-13)  # not affine: solve numerically
+            if flag == 0:  # check the closed form on the loads at the root (needed below anyway)
+                loads = self._loads(V0, a_ind * V0, theta_GS)
+                k = 0.5 * rho * self.area * V0**2
+                if abs(B * cb * (loads[1] @ w) - thrust_coefficient(a_ind) * k) > 1e-9 * max(k, 1.0):
+                    a_ind = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-13)  # not affine: solve numerically
+                    loads = None
             if a_ind > INDUCTION_WARN:
                 warnings.warn(f"V0 = {V0:.4g} m/s: axial induction {a_ind:.3f} exceeds {INDUCTION_WARN}, beyond "
                               "momentum theory's validity (Buhl's empirical thrust used)", RuntimeWarning,
                               stacklevel=2)
             nu = a_ind * V0
-        py, pz, alpha = self._loads(V0, nu, theta_GS)
+        py, pz, alpha = loads if loads is not None else self._loads(V0, nu, theta_GS)
         return RigidRotorPoint(V0=float(V0), theta_GS=float(theta_GS), power=float(B * t.Omega * ((py * self.r) @ w)),
                                thrust=float(B * cb * (pz @ w)), nu=float(nu),
                                induction=float(nu / V0) if V0 > 0 else 0.0, alpha_min=float(alpha.min()),

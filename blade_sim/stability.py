@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
@@ -28,9 +30,13 @@ __all__ = ["StabilityResult", "stability", "mode_groups"]
 DOF_NAMES = ("flap", "lag", "torsion")
 
 
-def mode_groups(model: BladeModel) -> tuple[dict[str, list[int]], dict[str, float]]:
+def mode_groups(model: BladeModel):
     """State indices of each mode ("flap 1", ..., both displacement and rate) and its rotating natural frequency
-    per rev (the hint that resolves the frequency ambiguity of the exponents)."""
+    per rev (the hint that resolves the frequency ambiguity of the exponents). Read-only mappings, built once per
+    model (``blade_sim.floquet`` then parses the groups once too)."""
+    cached = _MODE_GROUPS.get(model)
+    if cached is not None:
+        return cached
     N = model.n_modes
     n3 = 3 * N
     groups, hints = {}, {}
@@ -38,9 +44,14 @@ def mode_groups(model: BladeModel) -> tuple[dict[str, list[int]], dict[str, floa
         for i in range(N):
             k = d * N + i
             label = f"{dof} {i + 1}"
-            groups[label] = ([k], [n3 + k])  # displacement and rate states: also gives omega's sign
+            groups[label] = ((k,), (n3 + k,))  # displacement and rate states: also gives omega's sign
             hints[label] = float(model.modes[dof].frequencies[i] / model.Omega)
-    return groups, hints
+    out = (MappingProxyType(groups), MappingProxyType(hints))
+    _MODE_GROUPS[model] = out
+    return out
+
+
+_MODE_GROUPS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # model -> mode_groups(model)
 
 
 @dataclass(frozen=True)
