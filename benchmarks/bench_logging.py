@@ -57,6 +57,7 @@ if str(ROOT) not in sys.path:
 
 from blade_sim.scenario import load_scenario  # noqa: E402
 from blade_sim.simulate import simulate_scenario, simulator_for  # noqa: E402
+from blade_sim.sinks import MemorySink as Keep  # noqa: E402
 from blade_sim.sinks import run_info  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "mod0_rated.toml"
@@ -127,18 +128,6 @@ def run_once(sc, duration: float, kind: str, d: Path, tag: str) -> dict:
     return {"loop": probe.span + sum(s.t_open for s in timed), "n": len(r.t),
             "write": sum(s.t_write for s in timed)}
 
-
-class Keep:
-    """Keeps the RunInfo and the batches of a run."""
-
-    def open(self, info):
-        self.info, self.batches = info, []
-
-    def write(self, batch):
-        self.batches.append(batch)
-
-    def close(self):
-        pass
 
 
 def record_once(info, batches, kind: str, d: Path, tag: str) -> dict:

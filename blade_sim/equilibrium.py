@@ -49,6 +49,17 @@ def monodromy(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_steps: int
     return fundamental(model, inputs, psi0=psi0, n_steps=n_steps).Phi
 
 
+def _eq29(Phi: np.ndarray, qp: np.ndarray, min_distance: float):
+    """The multipliers of Phi and the periodic solution's start q0 = (I - Phi)^-1 q_p (Eq. 29); InputError when a
+    multiplier is within min_distance of 1 (Eq. 27 has then no unique solution; the test is on the multipliers)."""
+    lam = np.linalg.eigvals(Phi)
+    dmin = float(np.min(np.abs(1.0 - lam)))
+    if dmin < min_distance:
+        raise InputError("floquet", "multipliers", f"a Floquet multiplier of the linear system is within {dmin:.2e} "
+                         "of 1 (per-rev crossing): Eq. 27 has no unique periodic solution")
+    return lam, np.linalg.solve(np.eye(Phi.shape[0]) - Phi, qp)
+
+
 def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_steps: int = 1440,
                       min_distance: float = 1e-6, trace: bool = False) -> PeriodicSolution:
     """The periodic solution of the linear system (Eqs. 27 and 29) of the simulator's RK4 with n_steps a
@@ -84,12 +95,7 @@ def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_st
     if not ok:  # a growing linear system: the RK4 fundamental matrix directly (no divergence check)
         F = fundamental(model, inputs, psi0=psi0, n_steps=n_steps)
         Phi, qp = F.Phi, F.q_end
-    lam = np.linalg.eigvals(Phi)
-    dmin = float(np.min(np.abs(1.0 - lam)))
-    if dmin < min_distance:
-        raise InputError("floquet", "multipliers", f"a Floquet multiplier of the linear system is within {dmin:.2e} "
-                         "of 1 (per-rev crossing): Eq. 27 has no unique periodic solution")
-    q0 = np.linalg.solve(np.eye(n) - Phi, qp)
+    lam, q0 = _eq29(Phi, qp, min_distance)
     # periodicity check, independent of the algebra above: the orbit from q0 integrated once more on its own
     qe = rev(q0.copy())[0]
     tr = math.nan
@@ -465,12 +471,7 @@ def floquet_pair(model: BladeModel, inputs: Inputs, *, linearized: bool = True, 
     M, sub, trL = lin(mesh, psi0 / model.Omega, u, model.data)
     Phi = M[:n, :n].copy()
     qp = M[:n, n].copy()
-    lam = np.linalg.eigvals(Phi)
-    dmin = float(np.min(np.abs(1.0 - lam)))
-    if dmin < min_distance:
-        raise InputError("floquet", "multipliers", f"a Floquet multiplier of the linear system is within {dmin:.2e} "
-                         "of 1 (per-rev crossing): Eq. 27 has no unique periodic solution")
-    q0 = np.linalg.solve(np.eye(n) - Phi, qp)
+    lam, q0 = _eq29(Phi, qp, min_distance)
     res = float(np.max(np.abs((np.eye(n) - Phi) @ q0 - qp)) / max(np.max(np.abs(qp)), 1e-300))
     PhiN, trN, orbit = None, math.nan, None
     if linearized:

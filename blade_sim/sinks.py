@@ -16,7 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["RunInfo", "SampleBatch", "Sink", "run_info", "INPUT_NAMES"]
+__all__ = ["RunInfo", "SampleBatch", "Sink", "MemorySink", "run_info", "INPUT_NAMES"]
 
 INPUT_NAMES = ("V0", "shear_exponent", "inclination", "theta_GS", "nu", "hub_acc_fa", "hub_acc_ss", "hub_vel_fa",
                "hub_vel_ss")
@@ -77,6 +77,34 @@ class Sink(Protocol):
     def write(self, batch: SampleBatch) -> None: ...
 
     def close(self) -> None: ...
+
+
+class MemorySink:
+    """A sink that keeps what a run sends: ``info`` (the RunInfo), ``batches`` (the SampleBatches as written),
+    ``closed``; ``n`` samples, ``joined()`` one SampleBatch of them all, ``cat(name)`` one field of them all.
+    For analysis in the same process, tests and benchmarks."""
+
+    def __init__(self):
+        self.info, self.batches, self.closed = None, [], False
+
+    def open(self, info: RunInfo) -> None:
+        self.info, self.batches, self.closed = info, [], False
+
+    def write(self, batch: SampleBatch) -> None:
+        self.batches.append(batch)
+
+    def close(self) -> None:
+        self.closed = True
+
+    @property
+    def n(self) -> int:
+        return sum(len(b) for b in self.batches)
+
+    def cat(self, name: str) -> np.ndarray:
+        return np.concatenate([getattr(b, name) for b in self.batches])
+
+    def joined(self) -> SampleBatch:
+        return SampleBatch(**{f: self.cat(f) for f in ("t", "psi", "outputs", "states", "inputs")})
 
 
 @functools.lru_cache(maxsize=None)

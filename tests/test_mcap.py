@@ -32,6 +32,7 @@ from blade_sim.simulate import simulate_scenario, simulator_for
 from blade_sim.sinks import run_info
 from viewers.mcap_reader import decode_f8, read_recording
 from viewers.mcap_sink import SCENE_UPDATE_SCHEMA, TOPICS, McapSink, _fixed_text, encode_f8, scene_stations
+from blade_sim.sinks import MemorySink
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "mod0_rated.toml"
@@ -43,22 +44,6 @@ FIELDS = ("t", "psi", "outputs", "states", "inputs")
 # the sink's defaults: message window, display decimation
 _DEF = {k: v.default for k, v in inspect.signature(McapSink).parameters.items()}
 BATCH, SCENE_PER_REV, PLOT_PER_REV = _DEF["batch_seconds"], _DEF["scene_per_rev"], _DEF["plot_per_rev"]
-
-
-class MemorySink:
-    """Keeps the RunInfo and the batches it is given."""
-
-    def open(self, info):
-        self.info, self.batches, self.closed = info, [], False
-
-    def write(self, batch):
-        self.batches.append(batch)
-
-    def close(self):
-        self.closed = True
-
-    def cat(self, name):
-        return np.concatenate([getattr(b, name) for b in self.batches])
 
 
 class Interrupter:

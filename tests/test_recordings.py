@@ -14,21 +14,10 @@ import pytest
 pytest.importorskip("mcap")
 rr = pytest.importorskip("rerun")
 
+from blade_sim.sinks import MemorySink as Keep  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "mod0_rated.toml"
-
-
-class Keep:
-    """A sink that keeps the batches (the live run as it happened)."""
-
-    def open(self, info):
-        self.info, self.batches = info, []
-
-    def write(self, batch):
-        self.batches.append(batch)
-
-    def close(self):
-        pass
 
 
 def rrd_scalars(path) -> dict[str, np.ndarray]:

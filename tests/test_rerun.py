@@ -20,6 +20,7 @@ rr = pytest.importorskip("rerun")
 
 from blade_sim.scenario import load_scenario  # noqa: E402
 from blade_sim.simulate import simulate_scenario  # noqa: E402
+from blade_sim.sinks import MemorySink as KeepSink  # noqa: E402
 from blade_sim.sinks import SampleBatch  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -27,33 +28,6 @@ from viewers.rerun_sink import SCALAR_ENTITIES, STATIC_ENTITIES, STRIP_ENTITIES,
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mod0_rated.toml"
 DURATION = 3.0
-
-
-class KeepSink:
-    """Counts and keeps what a run sends, next to the RerunSink."""
-
-    def __init__(self):
-        self.info, self.batches, self.closed = None, [], False
-
-    def open(self, info):
-        self.info = info
-
-    def write(self, batch):
-        self.batches.append(batch)
-
-    def close(self):
-        self.closed = True
-
-    @property
-    def n(self):
-        return sum(len(b) for b in self.batches)
-
-    def joined(self) -> SampleBatch:
-        bs = self.batches
-        return SampleBatch(t=np.concatenate([b.t for b in bs]), psi=np.concatenate([b.psi for b in bs]),
-                           outputs=np.concatenate([b.outputs for b in bs]),
-                           states=np.concatenate([b.states for b in bs]),
-                           inputs=np.concatenate([b.inputs for b in bs]))
 
 
 class TimedRerunSink(RerunSink):
