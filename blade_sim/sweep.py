@@ -270,8 +270,8 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
     shares its model), ``chunk`` points each (default: the points split evenly, four chunks per worker of a
     process pool, one point per task otherwise). None: the first two points run here, timed; when the rest would take
     longer than twice a process pool's start-up (``POOL_STARTUP_FORK`` where workers are forked, ``POOL_STARTUP``
-    where they are spawned), they run on a process pool over the machine's cores, one chunk a worker, otherwise
-    here too.
+    where they are spawned), they run on a process pool over the machine's cores in chunks of about 50 ms of work,
+    otherwise here too.
     n_steps: Magnus steps per revolution (``blade_sim.stability``)."""
     text = Path(scenario_path).read_text()
     source = str(scenario_path)
@@ -308,7 +308,8 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
         startup = POOL_STARTUP_FORK if multiprocessing.get_start_method() == "fork" else POOL_STARTUP
         if n_workers > 1 and per_point * len(todo) > 2.0 * startup:
             executor = cf.ProcessPoolExecutor(max_workers=n_workers)
-            chunk = chunk or math.ceil(len(todo) / n_workers)  # one task a worker: each builds its model once
+            # tasks of about 50 ms (the progress bar moves; a worker keeps its models from task to task)
+            chunk = chunk or min(math.ceil(len(todo) / n_workers), max(1, math.ceil(0.05 / max(per_point, 1e-6))))
         else:
             executor = _Serial()
             chunk = 1
