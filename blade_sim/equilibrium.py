@@ -220,6 +220,13 @@ def fundamental(model: BladeModel, inputs: Inputs, q0: np.ndarray | None = None,
 
 # --- Magnus integrator: the monodromy matrices of the linear and linearized systems with few, exact-exponential steps
 
+def _check_steps(source: str, n_steps) -> int:
+    if isinstance(n_steps, bool) or not (isinstance(n_steps, (int, np.integer)) and 4 <= n_steps <= 100000):
+        raise InputError(source, "n_steps", f"must be an integer in [4, 100000] (Magnus steps a revolution), got "
+                         f"{n_steps!r}")
+    return int(n_steps)
+
+
 def _mesh(psi0: float, n_steps: int, model: BladeModel) -> np.ndarray:
     """Step boundaries over [psi0, psi0 + 2 pi]: with a tower shadow, breakpoints at its edges +-psi_w (where the
     wind is only once differentiable) and steps three times finer inside the sector; uniform otherwise."""
@@ -463,9 +470,7 @@ def floquet_pair(model: BladeModel, inputs: Inputs, *, linearized: bool = True, 
     rule of int tr A): it checks the exponentials and products to rounding, not the step size; the step error is
     what halving the steps changes (``stability(check_steps=True)``) or the RK4 reference (method "rk4")."""
     n = model.n_states
-    if not (isinstance(n_steps, (int, np.integer)) and 4 <= n_steps <= 100000):
-        raise InputError("floquet_pair", "n_steps", f"must be an integer in [4, 100000], got {n_steps!r}")
-    mesh = _mesh(float(psi0), int(n_steps), model)
+    mesh = _mesh(float(psi0), _check_steps("floquet_pair", n_steps), model)
     u = inputs.vector(psi0 / model.Omega)
     lin = _magnus_linear_jit if model.jit else _magnus_linear
     M, sub, trL = lin(mesh, psi0 / model.Omega, u, model.data)
@@ -485,7 +490,7 @@ def linearized_along(model: BladeModel, inputs: Inputs, orbit, *, psi0: float = 
     """Monodromy of the system linearized along a given orbit (a callable psi -> states (len(psi), 6N), periodic),
     by the Magnus steps of ``floquet_pair``. Returns (Phi, int tr A dpsi)."""
     n = model.n_states
-    mesh = _mesh(float(psi0), int(n_steps), model)
+    mesh = _mesh(float(psi0), _check_steps("stability_along", n_steps), model)
     h = np.diff(mesh)
     pts = np.stack([mesh[:-1] + _C1 * h, mesh[:-1] + _C2 * h], axis=1)
     Q = np.ascontiguousarray(np.asarray(orbit(pts.ravel()), dtype=float).reshape(len(h), 2, n))

@@ -245,3 +245,13 @@ def test_magnus_and_rk4_agree_on_the_mod0_blade():
     ps = periodic_solution(m, inp, n_steps=2880)
     fp = floquet_pair(m, inp, n_steps=64)
     assert np.max(np.abs(fp.q0 - ps.q0)) < 1e-3 * np.max(np.abs(ps.q0))
+
+
+@pytest.mark.parametrize("bad", [0, 3, 2.5, True, 10**6])
+def test_bad_step_counts_are_refused(bad):
+    sc = load_scenario(DEFAULT)
+    sim = simulator_for(replace(sc, initial="rest"))
+    with pytest.raises(InputError, match=r"^floquet_pair: n_steps: must be an integer in \[4, 100000\]"):
+        stability(sim.model, sim.inputs, n_steps=bad)
+    with pytest.raises(InputError, match="method"):
+        stability(sim.model, sim.inputs, method="euler")
