@@ -516,6 +516,7 @@ try:  # the same physics, compiled where numba is present: the per-point functio
     _point["_section_elastic"] = _inl(_section_elastic)
     _point["_project"] = _inl(_project)
     _point["_aero_setup"] = _inl(with_globals(_aero_setup, **_point))
+    _section_rigid_jit, _section_elastic_jit = _point["_section_rigid"], _point["_section_elastic"]
     _aero_forces_loop_jit = _inl(with_globals(_aero_forces_loop, **_point))
     _aero_jacobian_loop_jit = _inl(with_globals(_aero_jacobian_loop, **_point))
     _structural_loop_jit = _inl(_structural_forces_loop)
@@ -533,6 +534,7 @@ except ImportError:  # pragma: no cover - exercised on hosts without numba
     _aero_loads_jit = _aero_loads
     _kernel_jit = _kernel_inline = _kernel
     _kernel_jac_jit = _kernel_jac_inline = _kernel_jac
+    _section_rigid_jit, _section_elastic_jit = _section_rigid, _section_elastic
     KERNEL_BACKEND = "python"
 
 

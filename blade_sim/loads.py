@@ -27,10 +27,10 @@ import numpy as np
 
 from .aero import strip as _strip
 from .equations import (_U_AFA, _U_ALPHA, _U_ASS, _U_THETA, _S_A, _S_AERO, _S_BETA, _S_CD0, _S_G, _S_H, _S_L, _S_N,
-                        _S_OMEGA, _S_RHO, _S_TAYLOR, _inflow, _shear, numba, with_globals)
+                        _S_OMEGA, _S_RHO, _S_TAYLOR, _inflow, _section_elastic, _section_rigid, numba, with_globals)
 
 if numba is not None:
-    from .equations import _inflow_jit, _shear_jit, _strip_jit
+    from .equations import _inflow_jit, _section_elastic_jit, _section_rigid_jit, _strip_jit
 
 __all__ = ["OUTPUT_NAMES", "OUTPUT_UNITS", "outputs"]
 
@@ -75,6 +75,8 @@ def _outputs(psi, q, qd, u, nl, kd):
     ay = -g * sp - ass * cp
     az = -g * cp * sb + ass * sp * sb - afa * cb
     theta = u[_U_THETA]
+    sth = math.sin(theta)
+    cth = math.cos(theta)
     aero = sc[_S_AERO] != 0.0
     VmB, dx, dy, dz, Ux, Uy, Uz = _inflow(psi, u, sc, kd.gust)
     alpha = u[_U_ALPHA]
@@ -146,16 +148,12 @@ def _outputs(psi, q, qd, u, nl, kd):
         qx = -m * kd.kma[p] * phdd - m * kd.kka[p] * (Om * cb) ** 2 * (0.5 * math.sin(2.0 * th)
                                                                          + ph * math.cos(2.0 * th))
         pya = 0.0
-        if aero:
-            Vm = VmB * _shear(r, cp, alpha, H, taylor)
-            Vx = Vm * dx + Ux
-            UT0 = Vm * dy + Uy - Om * r
-            UP0 = Vm * dz + Uz
-            dUT = -vdot + Om * sb * w - dv * Vx
-            dUP = -wdot - Om * sb * v - dw * Vx
+        if aero:  # the section velocities and loads of the equations of motion (blade_sim.equations, A1-A2)
+            Vx, UT0, UP0, s_th, c_th = _section_rigid(p, kd, VmB, dx, dy, dz, Ux, Uy, Uz, cp, alpha, H, taylor, Om,
+                                                      sth, cth)
+            dUT, dUP, _ = _section_elastic(q, p, kd, N, l, Om, sb, Vx)
             ba = kd.ba[p]
-            pya, pza, qxa = _strip(UT0, UP0, dUT, dUP, ph, math.sin(th), math.cos(th), rhoa * ba, rhocd * ba,
-                                   kd.xA[p], nl)
+            pya, pza, qxa = _strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, rhoa * ba, rhocd * ba, kd.xA[p], nl)
             py = py + pya
             pz = pz + pza
             qx = qx + qxa
@@ -243,10 +241,10 @@ def _outputs(psi, q, qd, u, nl, kd):
 if numba is not None:
     # the per-point helpers inlined (as in the compiled kernel); _outputs_inline for the compiled integrators, which
     # would pay reference counting on every array of the kernel data at a call boundary
-    _outputs_jit = numba.njit(cache=True)(with_globals(_outputs, _inflow=_inflow_jit, _shear=_shear_jit,
-                                                       _strip=_strip_jit))
-    _outputs_inline = numba.njit(cache=True, inline="always")(
-        with_globals(_outputs, _inflow=_inflow_jit, _shear=_shear_jit, _strip=_strip_jit))
+    _bound = dict(_inflow=_inflow_jit, _strip=_strip_jit, _section_rigid=_section_rigid_jit,
+                  _section_elastic=_section_elastic_jit)
+    _outputs_jit = numba.njit(cache=True)(with_globals(_outputs, **_bound))
+    _outputs_inline = numba.njit(cache=True, inline="always")(with_globals(_outputs, **_bound))
 else:  # pragma: no cover
     _outputs_jit = _outputs_inline = _outputs
 
