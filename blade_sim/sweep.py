@@ -15,10 +15,9 @@ any other key as "table.key".
 from __future__ import annotations
 
 import concurrent.futures as cf
-import json
 import math
-import time
 import os
+import time
 import sys
 import tomllib
 import warnings
@@ -128,10 +127,11 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
     row = {"value": float(value), "V0_over_tip_speed": sc.inputs.V0 / sc.turbine.tip_speed,
            "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "trim": "untrimmed", "notes": []}
     inputs = sc.inputs
+    key = _model_key(sc) if _models is not None else None
     if trimmed:
         rotor = None
-        if _models is not None:  # the rigid rotor depends on the blade, precone and turbine only
-            rk = ("rigid", _model_key(sc))
+        if key is not None:  # the rigid rotor of the point's blade, precone and turbine
+            rk = ("rigid", key)
             rotor = _models.get(rk)
             if rotor is None:
                 from .rigid import RigidRotor
@@ -147,7 +147,6 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
 
         inputs = replace(inputs, theta_GS=tp.theta_GS)
         row["theta_GS_deg"] = math.degrees(tp.theta_GS)
-    key = _model_key(sc) if _models is not None else None
     model = _models.get(key) if key is not None else None
     if model is None:
         model = build_model(sc.blade, sc.options, sc.turbine)
