@@ -156,8 +156,9 @@ def cmd_stability(args) -> int:
         return 0
     print(f"{sc.name}: V0 = {inputs.V0:.3f} m/s (V0/(Omega R) = {inputs.V0 / sc.turbine.tip_speed:.4f}), "
           f"theta_GS = {math.degrees(inputs.theta_GS):.4f} deg" + (f" ({trim_note})" if trim_note else ""))
-    print(f"{'mode':10s} {'zeta linear':>12s} {'zeta linearized':>16s}   (units of Omega; {st.n_steps} Magnus steps/rev, "
-          f"change with twice the steps {st.step_error:.1e}; min |1 - Lambda| {st.linear.min_distance_to_one:.3g})")
+    print(f"{'mode':10s} {'zeta linear':>12s} {'zeta linearized':>16s}   (units of Omega; {st.n_steps} Magnus "
+          f"steps/rev, change with twice the steps {st.step_error:.1e}; min |1 - Lambda| "
+          f"{st.linear.min_distance_to_one:.3g})")
     for lab, z in out["zeta_linear"].items():
         zn = out.get("zeta_linearized", {}).get(lab, float("nan"))
         print(f"{lab:10s} {z:12.6f} {zn:16.6f}")

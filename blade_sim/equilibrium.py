@@ -67,9 +67,10 @@ def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_st
 
     Phi and q_p come from the simulator's own compiled RK4 (``blade_sim.simulate._rk4``, nothing else to compile):
     the linear system is run one revolution from rest (q_p) and from each scaled unit state eps e_j (eps Phi e_j +
-    q_p; RK4 is linear on a linear system, so this is the RK4 fundamental matrix to rounding). ``trace``: also int tr L dpsi (the
-    trapezoid rule on the step starts, for the Liouville check). Raises InputError when a multiplier is within
-    ``min_distance`` of 1 (Eq. 27 has then no unique solution; the test is on the multipliers, not on zeta).
+    q_p; RK4 is linear on a linear system, so this is the RK4 fundamental matrix to rounding). ``trace``: also
+    int tr L dpsi (the trapezoid rule on the step starts, for the Liouville check). Raises InputError when a
+    multiplier is within ``min_distance`` of 1 (Eq. 27 has then no unique solution; the test is on the multipliers,
+    not on zeta).
     """
     from .simulate import _rk4, _rk4_jit
 
