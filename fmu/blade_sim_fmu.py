@@ -107,6 +107,38 @@ def _stable_copy(resources: Path):
         return None, f"cannot write the kernel cache under {_cache_base()} ({e})"
 
 
+_EXIT_GUARDED = set()  # the FMU binaries whose interpreter state this process resets at exit
+
+
+def _guard_exit(resources) -> None:
+    """Work around pythonfmu 0.7.0's double release at process exit (its issue #228; fmu/host/README.md).
+
+    The FMU binary resets its global interpreter state twice when the process exits (a C++ static destructor, then an
+    ELF destructor on the freed block); with numpy loaded that corrupts the heap and aborts the process at random
+    ("corrupted double-linked list", status -6). Calling the binary's own ``finalizePythonInterpreter`` while the
+    process is intact leaves both destructors a null pointer. In a Python host (fmpy) that is done by an atexit
+    handler, which runs in Py_Finalize before the C exit handlers; the interpreter belongs to the host, so pythonfmu's
+    reset only joins its finished worker thread. In an interpreter that pythonfmu created itself (a C host;
+    ``sys.orig_argv`` is empty there) the host must call it after freeing its last instance (fmu/host/fmi2_host.c
+    does)."""
+    if not sys.orig_argv or not resources:
+        return
+    import ctypes
+
+    lib = Path(resources).resolve().parent / "binaries" / "linux64" / "BladeSim.so"
+    if str(lib) in _EXIT_GUARDED:
+        return
+    try:  # the binary is already loaded (it is the one importing this module); RTLD_NOLOAD never loads it again
+        fn = ctypes.CDLL(str(lib), mode=os.RTLD_NOW | os.RTLD_NOLOAD).finalizePythonInterpreter
+    except (OSError, AttributeError):
+        return
+    fn.restype, fn.argtypes = None, []
+    _EXIT_GUARDED.add(str(lib))
+    import atexit
+
+    atexit.register(fn)
+
+
 _CACHE_DIR, _CACHE_PROBLEM = None, None
 if "blade_sim" not in sys.modules and not os.environ.get("BLADE_SIM_FMU_NO_CACHE"):
     # only when this module is the FMU's (resources/blade_sim beside it) and no blade_sim is loaded yet
@@ -179,6 +211,7 @@ class BladeSim(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        _guard_exit(self.resources)
         self.scenario = ""
         self.precone_deg = 7.0
         self.shadow_amplitude = 0.3

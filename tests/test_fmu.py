@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -248,6 +249,40 @@ print(res['azimuth'][-1], res['hub_FZ'][-1])
     az, fz = map(float, vals.split())
     assert az == pytest.approx(0.5 * 4 * math.pi / 3)  # 0.5 s at 40 rpm
     assert 5e3 < fz < 2e4  # the rated thrust share of one blade, about 11 kN
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+def test_python_hosts_exit_without_pythonfmus_double_release(fmu_path, tmp_path):
+    """pythonfmu 0.7.0 releases its interpreter state twice at process exit (its issue #228, fmu/host/README.md),
+    which aborts a Python host at random ("corrupted double-linked list"). The slave resets that state from an
+    atexit handler; under valgrind the invalid access in finalizePythonInterpreter is gone. The control run drops
+    the handler (atexit._clear) and must show the access, so that this test can see the bug."""
+    code = f"""
+import atexit, sys
+from fmpy import simulate_fmu
+simulate_fmu({str(fmu_path)!r}, stop_time=0.02, step_size=0.01, output=['azimuth'], start_values={{'use_numba': False}})
+if sys.argv[1] == "control":
+    atexit._clear()
+print("SIMULATED", flush=True)
+"""
+    import os
+
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"), PYTHONMALLOC="malloc")
+    _fresh_process("from fmpy import extract; extract(%r)" % str(fmu_path), tmp_path, env)  # cache made up front
+    runs = {mode: subprocess.Popen(["valgrind", "--error-exitcode=0", sys.executable, "-c", code, mode], cwd=tmp_path,
+                                   env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for mode in ("guarded", "control")}
+    outs = {mode: p.communicate(timeout=900) for mode, p in runs.items()}
+
+    def bad(err):  # valgrind's reports whose stack passes through the binary's finalizePythonInterpreter
+        reports = re.split(r"^==\d+== *$", err, flags=re.M)  # valgrind separates its reports by empty lines
+        return [r for r in reports if "Invalid" in r and "finalizePythonInterpreter" in r]
+
+    for mode, (out, err) in outs.items():
+        assert "SIMULATED" in out, (mode, err[-2000:])
+    assert bad(outs["control"][1]), "the control run shows no invalid access: the test cannot see the bug"
+    assert not bad(outs["guarded"][1]), bad(outs["guarded"][1])[0]
+    assert runs["guarded"].returncode == 0
 
 
 def test_numba_kernels_compile_once_and_load_from_the_cache_later(fmu_path, tmp_path):
