@@ -136,7 +136,7 @@ def test_values_and_timelines(run):
         "tip_flap", "tip_lag", "tip_torsion", "root_M_out", "mc_M_out", "root_M_in", "mc_M_in"]
     for e in SCALAR_ENTITIES:
         np.testing.assert_allclose(column(ents[e], "sim_time"), b.t, rtol=0, atol=1e-9)
-    rev = column(ents["tip/deflection"], "revolution")
+    rev = column(ents["tip/deflections"], "revolution")
     np.testing.assert_array_equal(rev, np.floor((b.psi - b.psi[0]) / (2 * math.pi) + 1e-9))
     assert rev[0] == 0 and rev[-1] == 2 and np.all(np.diff(rev) >= 0)  # 2 revolutions: the last sample starts #2
 
@@ -184,8 +184,21 @@ def test_blueprint(run):
     assert kinds == ["3D", "TimeSeries", "TimeSeries", "TimeSeries", "TimeSeries"], views
     queries = [v["query"] for v in views.values()]
     assert {"/blade/**", "/scene/**"} in queries
-    assert {"/tip/deflection"} in queries and {"/tip/torsion"} in queries
-    assert {"/root/M_out"} in queries and {"/root/M_in"} in queries
+    assert sorted(map(sorted, queries)).count(["/tip/deflections"]) == 2
+    assert sorted(map(sorted, queries)).count(["/root/moments"]) == 2
+    # each time-series view shows its series of the entity: flap and lag; torsion; M_out; M_in (two methods each)
+    shown = {}
+    for c in reader.stream(store=store):
+        rb = c.to_record_batch()
+        if "SeriesLines:visible_series" in rb.schema.names:
+            ent = c.entity_path.split("/overrides/")[1].split("/visualizers")[0]
+            shown.setdefault(ent, []).append(tuple(rb.column("SeriesLines:visible_series").to_pylist()[0]))
+    assert sorted(shown["tip/deflections"]) == [(False, False, True), (True, True, False)]
+    assert sorted(shown["root/moments"]) == [(False, False, True, True), (True, True, False, False)]
+    labels = {e: [label for _, label in series] for e, series in SCALAR_ENTITIES.items()}
+    assert [lab.split(" [")[0] for lab in labels["tip/deflections"]] == ["tip flap", "tip lag", "tip torsion"]
+    assert all(lab.startswith("M_out") for lab in labels["root/moments"][:2])
+    assert all(lab.startswith("M_in") for lab in labels["root/moments"][2:])
 
 
 def _rerun_cli():
@@ -215,8 +228,8 @@ def test_write_rrd(run, tmp_path):
         assert ents[e]["timelines"] == {"sim_time", "revolution"}
     for e in SCALAR_ENTITIES:
         assert ents[e]["rows"] == len(b)
-    np.testing.assert_array_equal(column(ents["root/M_in"], "Scalars:scalars"),
-                                  column(ref["root/M_in"], "Scalars:scalars"))
+    np.testing.assert_array_equal(column(ents["root/moments"], "Scalars:scalars"),
+                                  column(ref["root/moments"], "Scalars:scalars"))
     cli = _rerun_cli()
     if cli is not None:
         assert subprocess.run([cli, "rrd", "verify", str(path)], capture_output=True, timeout=60).returncode == 0
@@ -277,8 +290,8 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     sink.close()
     assert sent == sorted(sent) and 0 < sent[0] < sent[-1] == keep.n  # each write of 1.5 s flushes
     ents, _ = read_rrd(tmp_path / "often.rrd")
-    assert ents["tip/deflection"]["rows"] == keep.n and len(ents["tip/deflection"]["chunks"]) >= 2
-    np.testing.assert_array_equal(column(ents["tip/deflection"], "Scalars:scalars").reshape(-1, 2)[:, 0],
+    assert ents["tip/deflections"]["rows"] == keep.n and len(ents["tip/deflections"]["chunks"]) >= 2
+    np.testing.assert_array_equal(column(ents["tip/deflections"], "Scalars:scalars").reshape(-1, 3)[:, 0],
                                   keep.joined().outputs[:, list(keep.info.output_names).index("tip_flap")])
 
 

@@ -57,11 +57,11 @@ base64 text of all the sample messages (``_encode_samples``: a table of the 4096
 int64 arithmetic, loops over views from index 0, about 3-4 GB/s: 0.1 us a sample), one the scenes (``_render_scene``: the deflected axis
 and its text) and one the plot messages (``_render_rows``) as whole MCAP message records; the file is written by
 the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
-them, less its Python per message), the chunks compressed by zstd at level -7 (``zstd_level``, the fastest level
-that it accepts: zstd's negative levels do not entropy-code literals, so that on the base64 text, most of the
-bytes, they all give about the same size, -7 in about 60 % of the time of -1 and 30 % of level 3, zstd's default
-and mcap-python's, for a file about 35 % larger than level 3's, still smaller than format 1's; ``zstd_level=1``
-gives level 3's size in about 60 % of its time). The kernels are compiled once per
+them, less its Python per message), the chunks compressed by zstd at level -20 (``zstd_level``): zstd's negative levels do not
+entropy-code literals and search less the lower they go; on these chunks (about 450 B a sample, three quarters
+of it base64 text) -20 compresses to 1.27 : 1 in 70 % of the time of -7 (1.36 : 1) and 18 % of the time of
+level 3 (1.84 : 1; zstd's default and mcap-python's); ``zstd_level=1`` gives 1.83 : 1 in 80 % of level 3's time
+(measured on a run's chunks; -20 ran at 2.4-3.7 GB/s here). The kernels are compiled once per
 installation (about 6 s, cached in ``viewers/__pycache__``).
 
 What a Foxglove user sees: the 3D panel draws ``/blade_scene`` (the rotor turning, the blade deflected); the Plot
@@ -609,6 +609,7 @@ class _McapWriter:
         self.f = f
         self.pos = 0  # bytes written
         self.compression = "" if compression == "none" else compression
+        self._cs = struct.pack("<I", len(self.compression)) + self.compression.encode()  # a chunk's compression field
         if self.compression == "zstd":
             import zstandard
 
@@ -690,41 +691,64 @@ class _McapWriter:
 
     def flush(self) -> None:
         """Close the chunk in progress (if it holds a message) and write it with its message indexes; flush the
-        file."""
+        file. The chunk's pieces go to the file in one ``os.writev`` (no copy of the compressed chunk)."""
         if self.index:
-            from mcap.records import ChunkIndex
-
             data, index = self.buf, self.index
             self.buf, self.index = bytearray(), {}
-            lo, hi, recs = None, 0, []
+            lo, hi, recs, counts = None, 0, [], self.message_counts
             for cid in sorted(index):
                 lst = index[cid]  # log_time, offset, log_time, offset, ...
-                n = len(lst) // 2
+                n = len(lst) >> 1
                 tl = lst[0::2]
-                lo = min(tl) if lo is None else min(lo, min(tl))
-                hi = max(hi, max(tl))
-                self.message_counts[cid] = self.message_counts.get(cid, 0) + n
+                a, b = min(tl), max(tl)
+                lo = a if lo is None or a < lo else lo
+                hi = b if b > hi else hi
+                counts[cid] = counts.get(cid, 0) + n
                 self.n_messages += n
                 recs.append((cid, _INDEX.pack(0x07, 2 + 4 + 16 * n, cid, 16 * n) + struct.pack(f"<{2 * n}Q", *lst)))
             self.t_start = lo if self.t_start is None else min(self.t_start, lo)
             self.t_end = max(self.t_end, hi)
-            comp = bytes(data) if self._compress is None else self._compress(data)
+            comp = data if self._compress is None else self._compress(data)
             crc = 0 if self.compression == "zstd" else zlib.crc32(data)
-            cs = self.compression.encode()
-            head = (_CHUNK.pack(0x06, 8 + 8 + 8 + 4 + 4 + len(cs) + 8 + len(comp), lo, hi, len(data), crc)
-                    + struct.pack("<I", len(cs)) + cs + struct.pack("<Q", len(comp)))
+            cs = self._cs
+            head = _CHUNK.pack(0x06, 8 + 8 + 8 + 4 + len(cs) + 8 + len(comp), lo, hi, len(data), crc) + cs + \
+                struct.pack("<Q", len(comp))
             start = self.pos
-            offsets, at = {}, start + len(head) + len(comp)
+            chunk_len = len(head) + len(comp)
+            offsets, at = {}, start + chunk_len
             for cid, rec in recs:
                 offsets[cid] = at
                 at += len(rec)
-            self.chunk_indexes.append(ChunkIndex(
-                message_start_time=lo, message_end_time=hi, chunk_start_offset=start,
-                chunk_length=len(head) + len(comp), message_index_offsets=offsets,
-                message_index_length=at - (start + len(head) + len(comp)), compression=self.compression,
-                compressed_size=len(comp), uncompressed_size=len(data)))
-            self._write(b"".join([head, comp, *[rec for _, rec in recs]]))
+            # message_start/end_time, chunk_start_offset, chunk_length, message_index_offsets, message_index_length,
+            # compressed_size, uncompressed_size: the fields of its ChunkIndex record (written by finish)
+            self.chunk_indexes.append((lo, hi, start, chunk_len, offsets, at - start - chunk_len, len(comp), len(data)))
+            self._writev([head, comp, *[rec for _, rec in recs]])
         self.f.flush()
+
+    def _writev(self, parts) -> None:
+        """Write the byte strings ``parts`` in order with one system call, bypassing the file object's buffer
+        (flushed first); a file object without a descriptor gets them joined."""
+        import os
+
+        total = sum(len(p) for p in parts)
+        self.pos += total
+        try:
+            fd = self.f.fileno()
+        except (AttributeError, OSError, ValueError):
+            self.f.write(b"".join(parts))
+            return
+        self.f.flush()
+        done = os.writev(fd, parts)
+        while done < total:  # a short write (a signal, a full disk): the rest
+            rest, skip = [], done
+            for p in parts:
+                if skip >= len(p):
+                    skip -= len(p)
+                else:
+                    rest.append(memoryview(p)[skip:])
+                    skip = 0
+            parts, total = rest, total - done
+            done = os.writev(fd, parts)
 
     # --- the end ---
     def finish(self) -> None:
@@ -751,7 +775,14 @@ class _McapWriter:
             chunk_count=len(self.chunk_indexes), message_count=self.n_messages,
             message_end_time=self.t_end, message_start_time=self.t_start or 0,
             metadata_count=len(self.metadata_indexes), schema_count=len(self.schemas))])
-        group(Opcode.CHUNK_INDEX, self.chunk_indexes)
+        g0 = sb.count
+        cs = self._cs
+        for lo, hi, at, length, offs, idx_len, csize, usize in self.chunk_indexes:  # ChunkIndex records (op 0x08)
+            m = struct.pack("<I", 10 * len(offs)) + b"".join(struct.pack("<HQ", c, o) for c, o in offs.items())
+            body = struct.pack("<QQQQ", lo, hi, at, length) + m + struct.pack("<Q", idx_len) + cs + \
+                struct.pack("<QQ", csize, usize)
+            sb.write(struct.pack("<BQ", 0x08, len(body)) + body)
+        offsets.append(SummaryOffset(group_opcode=Opcode.CHUNK_INDEX, group_start=start + g0, group_length=sb.count - g0))
         group(Opcode.ATTACHMENT_INDEX, [])
         group(Opcode.METADATA_INDEX, self.metadata_indexes)
         offset_start = start + sb.count
@@ -772,15 +803,14 @@ class McapSink:
     batch_seconds: simulated time per sample message (s); scene_per_rev: SceneUpdates per revolution (0: none);
     plot_per_rev: ``/plot`` messages per revolution (0: none); display_scale: factor on the deflections drawn in
     the scene (1: true scale); scene_points: points of the scene's elastic axis (21); chunk_bytes: the writer's
-    byte limit per chunk (uncompressed); zstd_level: the zstd compression level (-7 by default, zstd's fastest:
-    in about 30 % of level 3's time, the file about 35 % larger; 1 gives level 3's size, zstd's default, in about
-    60 % of its time); buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of
+    byte limit per chunk (uncompressed); zstd_level: the zstd compression level, -100 to 22 (-20 by default:
+    the file about 45 % larger than at level 3, in a fifth of its time; 1 gives about level 3's size); buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of
     simulated time or the first waited flush_wall s of wall time (then the complete chunks go to disk).
     """
 
     def __init__(self, path, *, chunk_seconds: float = 1.0, compression: str = "zstd", batch_seconds: float = 1.0,
                  scene_per_rev: int = 12, plot_per_rev: int = 36, display_scale: float = 1.0,
-                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -7, scene_points: int = 21,
+                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -20, scene_points: int = 21,
                  buffer_seconds: float = 4.0, flush_wall: float = 0.5):
         from blade_sim.errors import InputError
 
@@ -808,8 +838,8 @@ class McapSink:
         _per_rev("plot_per_rev", plot_per_rev)
         if isinstance(chunk_bytes, bool) or not isinstance(chunk_bytes, int) or chunk_bytes < 1024:
             raise InputError("McapSink", "chunk_bytes", f"must be an integer >= 1024, got {chunk_bytes!r}")
-        if isinstance(zstd_level, bool) or not isinstance(zstd_level, int) or not -7 <= zstd_level <= 22:
-            raise InputError("McapSink", "zstd_level", f"must be an integer in [-7, 22], got {zstd_level!r}")
+        if isinstance(zstd_level, bool) or not isinstance(zstd_level, int) or not -100 <= zstd_level <= 22:
+            raise InputError("McapSink", "zstd_level", f"must be an integer in [-100, 22], got {zstd_level!r}")
         self.path = str(path)
         self.chunk_seconds = float(chunk_seconds)
         self.batch_seconds = float(batch_seconds)

@@ -93,15 +93,22 @@ import numpy as np
 
 __all__ = ["RerunSink", "write_rrd", "strip_stations", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
-# entity -> its series: (output name, series label with unit), one instance of Scalars each; one entity per
-# time-series view of the blueprint (the series of a view share a unit), so that a sample is 4 rows, not 7
+# entity -> its series: (output name, series label with unit), one instance of Scalars each. Two entities, so that a
+# sample is 2 rows (rerun's cost goes with the rows: every row carries its row id and both timelines); the four
+# time-series views of the blueprint each show some of an entity's series (VIEWS)
 SCALAR_ENTITIES = {
-    "tip/deflection": (("tip_flap", "tip flap [m]"), ("tip_lag", "tip lag [m]")),
-    "tip/torsion": (("tip_torsion", "tip torsion [rad]"),),
-    "root/M_out": (("root_M_out", "M_out, force summation [N m]"), ("mc_M_out", "M_out, moment-curvature [N m]")),
-    "root/M_in": (("root_M_in", "M_in, force summation [N m]"), ("mc_M_in", "M_in, moment-curvature [N m]")),
+    "tip/deflections": (("tip_flap", "tip flap [m]"), ("tip_lag", "tip lag [m]"), ("tip_torsion", "tip torsion [rad]")),
+    "root/moments": (("root_M_out", "M_out, force summation [N m]"), ("mc_M_out", "M_out, moment-curvature [N m]"),
+                     ("root_M_in", "M_in, force summation [N m]"), ("mc_M_in", "M_in, moment-curvature [N m]")),
 }
-SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # first and second series of an entity
+# the time-series views: name, entity, the series it shows (SeriesLines.visible_series overridden in the view)
+VIEWS = (
+    ("tip flap, lag [m]", "tip/deflections", (True, True, False)),
+    ("tip torsion [rad]", "tip/deflections", (False, False, True)),
+    ("root out-of-plane moment [N m]", "root/moments", (True, True, False, False)),
+    ("root in-plane moment [N m]", "root/moments", (False, False, True, True)),
+)
+SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # the first and second series shown in a view (alternating)
 STRIP_ENTITIES = ("blade/elastic_axis", "blade/undeformed")
 STATIC_ENTITIES = ("scene/hub", "scene/tower", "info/scenario", "info/blade")
 TIMELINES = ("sim_time", "revolution")
@@ -127,12 +134,11 @@ def blueprint(display_scale: float = 10.0, length: float | None = None):
                                 eye_up=[-1.0, 0.0, 0.0])
     scene = rrb.Spatial3DView(origin="/", contents=["/blade/**", "/scene/**"],
                               name=f"blade (deflections x{display_scale:g})", eye_controls=eye)
-    series = rrb.Vertical(
-        rrb.TimeSeriesView(origin="/tip", contents=["/tip/deflection"], name="tip flap, lag [m]"),
-        rrb.TimeSeriesView(origin="/tip", contents=["/tip/torsion"], name="tip torsion [rad]"),
-        rrb.TimeSeriesView(origin="/root", contents=["/root/M_out"], name="root out-of-plane moment [N m]"),
-        rrb.TimeSeriesView(origin="/root", contents=["/root/M_in"], name="root in-plane moment [N m]"),
-    )
+    rr = _rr()
+    series = rrb.Vertical(*(
+        rrb.TimeSeriesView(origin=f"/{ent.split('/')[0]}", contents=[f"/{ent}"], name=name,
+                           overrides={f"/{ent}": rr.SeriesLines.from_fields(visible_series=list(shown))})
+        for name, ent, shown in VIEWS))
     return rrb.Blueprint(rrb.Horizontal(scene, series, column_shares=[3, 2]), collapse_panels=False)
 
 
@@ -150,7 +156,7 @@ class RerunSink:
     def __init__(self, path=None, *, spawn: bool = False, connect=None, application_id: str = "blade-sim",
                  display_scale: float = 10.0, strip_every: int = 12, port: int = 9876, recording_id=None,
                  flush_timeout: float = 60.0, flush_seconds: float = 30.0, flush_wall: float = 0.5,
-                 strip_points: int = 21):
+                 strip_points: int = 11):
         if path is None and not spawn and not connect:
             raise ValueError("RerunSink needs a path (an .rrd file), spawn=True or a connect URL")
         if not (int(strip_every) >= 1):
@@ -295,7 +301,7 @@ class RerunSink:
                                                radii=[0.3], colors=[[150, 150, 150]], labels=["tower"]),
                 static=True, strict=True)
         for e, series in SCALAR_ENTITIES.items():
-            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=SERIES_COLORS[:len(series)]),
+            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=[SERIES_COLORS[k % 2] for k in range(len(series))]),
                     static=True, strict=True)
         rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.08], colors=[[230, 120, 20]],
                                                                   labels=[f"elastic axis, deflections x"
