@@ -156,10 +156,13 @@ def measure(sc, revs: int, repeats: int, d: Path) -> tuple[list, list, int]:
     keep = Keep()
     simulate_scenario(sc, duration=revs * T, progress=False, sinks=(keep,))
     n = sum(len(b) for b in keep.batches)
-    rec = [{**{k: record_once(keep.info, keep.batches, k, d, f"r{k}_{rep}") for k in KINDS[1:]},
-            **{"empty " + k: record_once(keep.info, [], k, d, f"e{k}_{rep}") for k in KINDS[1:]}}
-           for rep in range(repeats)]
-    loops = [{kind: run_once(sc, revs * T, kind, d, f"{kind}_{rep}") for kind in KINDS} for rep in range(repeats)]
+    rec, loops = [], []
+    for rep in range(repeats):  # each repetition: the simulation alone, the recorders, the runs with them
+        loop = {"none": run_once(sc, revs * T, "none", d, f"none_{rep}")}
+        rec.append({**{k: record_once(keep.info, keep.batches, k, d, f"r{k}_{rep}") for k in KINDS[1:]},
+                    **{"empty " + k: record_once(keep.info, [], k, d, f"e{k}_{rep}") for k in KINDS[1:]}})
+        loop.update({kind: run_once(sc, revs * T, kind, d, f"{kind}_{rep}") for kind in KINDS[1:]})
+        loops.append(loop)
     return rec, loops, n
 
 
@@ -214,12 +217,21 @@ def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: 
               f"{100 * over:10.1f} %  {size}/sample")
     both = max(per["both"], cpu["both"])
     both_setup = max(setup["both"], setup_cpu["both"])
-    ok = both <= TARGET * sim
     over = (n * both + both_setup) / (n * sim)
+    # the share in each repetition: the recorders' cost against the simulation loop of the same repetition, run
+    # just before them (a shared machine's speed drifts by tens of percent within a minute; the two sides of one
+    # repetition see about the same machine)
+    shares = {kind: [max(r[kind]["wall"] - r["empty " + kind]["wall"], r[kind]["cpu"] - r["empty " + kind]["cpu"])
+                     / lp["none"]["loop"] for r, lp in zip(rec, loops)] for kind in KINDS[1:]}
+    print(f"  share of the simulation loop of the same repetition (the larger of wall and CPU), median [min, max]: "
+          + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
+                      for k, v in shares.items()))
+    share = med(shares["both"])
+    ok = share <= TARGET
     print(f"  target, all sinks together <= {100 * TARGET:.0f} % of the simulation time: per sample "
-          f"{'MET' if ok else 'NOT MET'} ({100 * both / sim:.1f} %: {1e6 * both:.2f} us, the larger of wall and CPU, "
-          f"against {1e6 * TARGET * sim:.2f} us); over the {revs}-revolution run, per-run costs included: "
-          f"{100 * over:.1f} % ({'met' if over <= TARGET else 'not met'})")
+          f"{'MET' if ok else 'NOT MET'}: {100 * share:.1f} % (the median share above; against the best simulation "
+          f"loop, {100 * both / sim:.1f} %: {1e6 * both:.2f} us against {1e6 * TARGET * sim:.2f} us); over the "
+          f"{revs}-revolution run, per-run costs included: {100 * over:.1f} % ({'met' if over <= TARGET else 'not met'})")
     if against:
         t_sim = 1e-6 * against
         over = (n * both + both_setup) / (n * t_sim)

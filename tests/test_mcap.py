@@ -192,8 +192,8 @@ def test_scene_draws_the_deflected_blade(recording):
     with open(path, "rb") as f:
         scenes = [(m.log_time, json.loads(m.data)) for _, _, m in make_reader(f).iter_messages("/blade_scene")]
     N, l, e1, bp, H = info.n_modes, info.length, info.hub_offset, info.precone, info.hub_height
-    sel = scene_stations(len(info.xbar), _DEF["scene_points"])  # the scene's points: 21 of the 41 stations
-    assert len(sel) == 21 and sel[0] == 0 and sel[-1] == len(info.xbar) - 1
+    sel = scene_stations(len(info.xbar), _DEF["scene_points"])  # the scene's points: 11 of the 41 stations
+    assert len(sel) == 11 and sel[0] == 0 and sel[-1] == len(info.xbar) - 1
     xbar, flap, lag = info.xbar[sel], info.flap[:, sel], info.lag[:, sel]
     for log_time, m in (scenes[0], scenes[17], scenes[-1]):
         i = int(np.flatnonzero(np.rint(t * 1e9).astype(np.int64) == log_time)[0])

@@ -76,8 +76,9 @@ message never straddles a chunk boundary); a message holds an array per field. T
 open, group across ``write`` calls (and the queue, above); ``flush()`` writes the queue, ``close`` writes both.
 
 The display channels are decimated: a SceneUpdate at the first sample of every azimuth sector of 2 pi /
-``scene_per_rev`` (12 by default: every 30 deg, 8 frames per simulated second at 40 rpm; each frame of 21 points
-costs about 4 us, its text and its share of the compression, so that 12 a revolution add about 0.15 us a sample), a ``/plot`` message at the first sample of every sector
+``scene_per_rev`` (12 by default: every 30 deg, 8 frames per simulated second at 40 rpm; a frame of 11 points is
+about 1.6 kB of text, its description of the frame is in the channel's metadata ``frame``, not in every frame), a
+``/plot`` message at the first sample of every sector
 of 2 pi / ``plot_per_rev`` (36 by default: every 10 deg); 0 writes none. Their numbers are written as fixed-width
 decimal text, blank-padded on the left (JSON whitespace), so that every message of a channel has the same length:
 the scene's coordinates with 4 decimals (0.1 mm), sec / nsec as integers, the plot's values with 9 decimals
@@ -94,9 +95,9 @@ vector is x = cos(psi) X + sin(psi) Y, the tangential y = -sin(psi) X + cos(psi)
 e_x = cos(bp) x + sin(bp) Z and the flap direction e_z = -sin(bp) x + cos(bp) Z. The point at x0 = xbar l is
 r = e1 x + x0 e_x + s (v y + w e_z), w = l sum_i g_i flap_i(xbar), v = -l sum_i h_i lag_i(xbar) (g the first N, h the
 next N entries of q), s = ``display_scale`` (1 by default: true scale), at ``scene_points`` of the stations
-xbar (21 by default: every other one of run_info's 41, root and tip included, ``scene_stations``). The hub is a
-sphere, the tower a cylinder
-from the ground to the hub (i.e. from the hub down along +X by H).
+xbar (11 by default: every fourth of run_info's 41, root and tip included, ``scene_stations``; the chords of 11
+points stay within a few mm of the curve). The hub is a sphere, the tower a cylinder from the ground to the hub
+(i.e. from the hub down along +X by H).
 
 Metadata records (all values strings): ``scenario`` (name, text: the scenario file), ``blade`` (text: the blade
 file), ``versions`` (blade-sim, numpy, scipy, numba, mcap, the format version), ``run_info`` (every RunInfo field:
@@ -148,6 +149,8 @@ PLOT_FIELDS = ("tip_flap", "tip_lag", "tip_torsion", "root_M_out", "root_M_in")
 
 _NS = 1_000_000_000
 _Q45 = math.sqrt(0.5)
+_SCENE_FRAME = ("world: Z up, X downwind, origin at the tower base; hub at z = H; blade points in the hub frame "
+                "X down, Z downwind (see pose)")
 _HUB_QUAT = {"x": 0.0, "y": _Q45, "z": 0.0, "w": _Q45}  # hub/ground frame (X down, Z downwind) in world (Z up)
 _IDENT = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
 _SCENE_W, _SCENE_D = 10, 4  # scene numbers: 10 characters, 4 decimals (0.1 mm; |x| < 1e4 m)
@@ -802,7 +805,7 @@ class McapSink:
     chunk_seconds: the most simulated time per chunk (s); compression: "zstd", "lz4" or "none";
     batch_seconds: simulated time per sample message (s); scene_per_rev: SceneUpdates per revolution (0: none);
     plot_per_rev: ``/plot`` messages per revolution (0: none); display_scale: factor on the deflections drawn in
-    the scene (1: true scale); scene_points: points of the scene's elastic axis (21); chunk_bytes: the writer's
+    the scene (1: true scale); scene_points: points of the scene's elastic axis (11); chunk_bytes: the writer's
     byte limit per chunk (uncompressed); zstd_level: the zstd compression level, -100 to 22 (-20 by default:
     the file about 45 % larger than at level 3, in a fifth of its time; 1 gives about level 3's size); buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of
     simulated time or the first waited flush_wall s of wall time (then the complete chunks go to disk).
@@ -810,7 +813,7 @@ class McapSink:
 
     def __init__(self, path, *, chunk_seconds: float = 1.0, compression: str = "zstd", batch_seconds: float = 1.0,
                  scene_per_rev: int = 12, plot_per_rev: int = 36, display_scale: float = 1.0,
-                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -20, scene_points: int = 21,
+                 chunk_bytes: int = 64 * 1024 * 1024, zstd_level: int = -20, scene_points: int = 11,
                  buffer_seconds: float = 4.0, flush_wall: float = 0.5):
         from blade_sim.errors import InputError
 
@@ -908,7 +911,8 @@ class McapSink:
                 meta = {"producer": "blade-sim", "samples_per_message": f"{self.batch_seconds:g} s",
                         "array_encoding": "base64 of little-endian float64, row-major (see the schema)"}
             elif topic == "/blade_scene":
-                meta = {"producer": "blade-sim", "scene_per_rev": str(self.scene_per_rev), "frame_id": "world"}
+                meta = {"producer": "blade-sim", "scene_per_rev": str(self.scene_per_rev), "frame_id": "world",
+                        "frame": _SCENE_FRAME}  # once here, not in every frame
             else:
                 meta = {"producer": "blade-sim", "plot_per_rev": str(self.plot_per_rev)}
             self._channels[topic] = w.register_channel(topic=topic, message_encoding="json", schema_id=sid,
@@ -1227,9 +1231,7 @@ class McapSink:
             "timestamp": {"sec": "@SEC@", "nsec": "@NSEC@"}, "frame_id": "world", "id": "rotor",
             "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": False,
             "metadata": [{"key": "scenario", "value": str(info.scenario_name)},
-                         {"key": "display_scale", "value": f"{self.display_scale:g}"},
-                         {"key": "frame", "value": "world: Z up, X downwind, origin at the tower base; hub at z = H; "
-                                                   "blade points in the hub frame X down, Z downwind (see pose)"}],
+                         {"key": "display_scale", "value": f"{self.display_scale:g}"}],
             "arrows": [], "cubes": [],
             "spheres": [{"pose": hub_pose, "size": {"x": d_hub, "y": d_hub, "z": d_hub},
                          "color": {"r": 0.55, "g": 0.55, "b": 0.6, "a": 1.0}}],

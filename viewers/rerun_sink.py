@@ -20,31 +20,34 @@ viewer puts -X up. The hub centre is the origin.
 Entities:
 
 - ``blade/elastic_axis`` (LineStrips3D): the deflected elastic axis, one strip per row of ``strip_points`` points
-  (default 21: every other one of the 41 stations of ``run_info``, root and tip included, ``strip_stations``; the
-  axis is a smooth combination of the mode shapes, and 21 points draw it as well as 41 at half the bytes) at every
+  (default 11: every fourth of the 41 stations of ``run_info``, root and tip included, ``strip_stations``; the
+  axis is a smooth combination of the mode shapes: the chords of 11 points stay within about 4 mm of the curve at
+  the default display scale, where the drawn tip moves by metres; it was 21) at every
   ``strip_every``-th sample counted over the whole run (default 12: every 12 deg of azimuth at the default 1 deg
   output, 30 strips a revolution, 20 a simulated second at 40 rpm; it was 4, then 8, before the cost of logging
   was cut: at 8 the strips were a third of the sink's cost), deflections times ``display_scale`` (default 10).
 - ``blade/undeformed`` (LineStrips3D): the undeflected, preconed axis (2 points) at the same rows.
 - ``scene/hub`` (Points3D, static): the hub centre at the origin, radius hub_offset / 2.
 - ``scene/tower`` (LineStrips3D, static): from the hub centre down to the ground, length hub_height along +X.
-- ``tip/deflection`` (Scalars, m, two series): the outputs tip_flap and tip_lag (positive against the rotation,
-  the paper's h); ``tip/torsion`` (Scalars, rad): tip_torsion.
-- ``root/M_out`` (Scalars, N m, two series): the root out-of-plane bending moment by force summation (root_M_out)
-  and by moment-curvature (mc_M_out); ``root/M_in``: the in-plane one (root_M_in, mc_M_in).
+- ``tip/deflections`` (Scalars, three series): the outputs tip_flap [m], tip_lag [m] (positive against the
+  rotation, the paper's h) and tip_torsion [rad].
+- ``root/moments`` (Scalars, N m, four series): the root out-of-plane bending moment by force summation
+  (root_M_out) and by moment-curvature (mc_M_out), then the in-plane one (root_M_in, mc_M_in).
 - ``info/scenario`` (TextDocument, markdown, static): geometry, display scale, versions and the scenario file;
   ``info/blade`` (TextDocument, static): the blade file's text.
 - ``/`` (ViewCoordinates.DLF, static).
 
 Each scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES``
-(all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): one
-entity per time-series view, 4 rows a sample instead of 7 (rerun's cost goes with the rows: every row carries its
-row id and both timelines). Timelines:
+(all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): two
+entities, 2 rows a sample instead of 7 (rerun's cost goes with the rows: every row carries its row id and both
+timelines; with one entity per view, 4 rows, the scalars cost about twice as much). Each time-series view shows its
+series of an entity by overriding ``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the
+hidden series in that view's legend, where a click shows them. Timelines:
 ``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
 psi_0 the first sample's azimuth of the recording).
 
 Batching (the cost of logging): ``write`` only buffers the batch (the scalar columns, and the states at the strip
-rows); the buffer is sent with one ``rr.send_columns`` per entity (6 calls) when it holds ``flush_seconds`` of
+rows); the buffer is sent with one ``rr.send_columns`` per entity (4 calls) when it holds ``flush_seconds`` of
 simulated time (default 30 s, 20 revolutions at 40 rpm, 7200 samples at 1 deg; it was 10 s: every flush costs
 about 0.2-0.3 ms, 6 calls and as many chunks, 0.1-0.2 us a sample at 10 s), when its first sample was
 buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
@@ -71,8 +74,8 @@ to the quotient so that a sample at exactly psi_0 + 2 pi k, up to rounding, star
 
 Blueprint (``blueprint()``, sent as the default blueprint of the file / viewer): a horizontal split, the 3D view
 of ``blade/**`` and ``scene/**`` on the left (3/5), on the right a column of four time-series views: tip flap and
-lag [m] (``tip/deflection``), tip torsion [rad], root out-of-plane moment (``root/M_out``: force summation against
-moment-curvature), root in-plane moment (``root/M_in``).
+lag [m] and tip torsion [rad] (both of ``tip/deflections``), root out-of-plane moment and root in-plane moment
+(both of ``root/moments``: force summation against moment-curvature).
 
 Reading a file back in rerun 0.41 (there is no ``rerun.dataframe`` / ``rerun.recording`` module any more)::
 
