@@ -30,7 +30,11 @@ interleaved (each repetition runs every case once):
    inside their write calls per sample. These are differences of two simulation runs: on a shared machine they
    scatter by several microseconds a sample.
 
-The simulation's time per sample is its best loop. ``--against US`` also prints the shares against a simulation
+The target is checked per repetition: each repetition runs the simulation alone first, then the recorders,
+then the runs with them, and the recorders' cost of that repetition is divided by its own simulation loop (the
+speed of a shared machine drifts by tens of percent within a minute; the two sides of one repetition see about
+the same machine); the median over the repetitions is the figure. The shares against the best simulation loop
+of all repetitions are printed too. ``--against US`` also prints the shares against a simulation
 of US microseconds a sample (e.g. a faster simulator's). The file sizes per sample are printed too.
 
 Run: python benchmarks/bench_logging.py [--revs 20] [--repeats 5] [--against US] [--profile rerun|mcap|both]
