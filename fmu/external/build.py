@@ -3,7 +3,9 @@
 Each FMU lives here as an FMI 2.0 *source* FMU directory::
 
     <name>/modelDescription.xml    CoSimulation element lists <SourceFiles><File name="<name>.c"/>
-    <name>/sources/<name>.c        the fmi2 functions; includes "fmi2Functions.h"
+    <name>/sources/<name>.c        the model; includes "fmi2Functions.h" and the model-independent slave
+                                   code of common/ (fmi2_slave_types.h, fmi2_slave_functions.h: the fmi2
+                                   functions), which the build copies into the FMU's sources/
 
 This is the layout fmpy's build support expects: ``fmpy.build.build_platform_binary(unzipdir)``
 reads the first source file set of the model description (for FMI 2.0, ``CoSimulation/SourceFiles``),
@@ -62,8 +64,15 @@ def _zip(fmu_path: Path, tree: Path) -> None:
     create_zip_archive(str(fmu_path), str(tree))
 
 
+COMMON = HERE / "common"  # the model-independent FMI 2.0 slave code that every FMU's source file includes
+
+
 def _copy_tree(name: str, dest: Path) -> None:
+    """The source FMU directory of ``name`` with the common slave files in its sources/ (the FMU is
+    self-contained: its model's file includes them)."""
     shutil.copytree(source_dir(name), dest, ignore=shutil.ignore_patterns("__pycache__", "*.o", "*.so"))
+    for f in sorted(COMMON.glob("*.h")):
+        shutil.copy2(f, dest / "sources" / f.name)
 
 
 def make_source_fmu(name: str, out_dir: str | os.PathLike) -> Path:
