@@ -63,6 +63,12 @@ the 11 static entities, about 1.3 ms; closing the file, 1-2 ms). A process kille
 buffered samples, at most ``flush_seconds`` of simulated time or ``flush_wall`` of wall time, on top of what rerun
 itself had not written yet (the .rrd then has no footer either way; the crash-safe recording is the MCAP one).
 
+Many recordings in one process: rerun-sdk keeps every Python-made RecordingStream alive after ``disconnect``
+(rerun issue #2116), and ``set_sinks(default_blueprint=...)`` leaves a blueprint stream behind as well. Measured
+here (rerun-sdk 0.41): each closed sink leaves 4 threads and about 1.6 MB, plus about 2 MB for a 20-revolution
+run, and 100 closed sinks keep about 3 % of a core busy with their batchers' timers. A single run is unaffected;
+a loop of thousands of recorded runs should record each run in its own process (as ``blade-sim run`` does).
+
 Geometry of ``blade/elastic_axis`` (all in the ground frame): at azimuth psi the radial unit vector is
 x = cos(psi) X + sin(psi) Y, the tangential (direction of rotation) y = -sin(psi) X + cos(psi) Y; with precone bp the
 blade axis is e_x = cos(bp) x + sin(bp) Z and the flap direction e_z = -sin(bp) x + cos(bp) Z. The point at
