@@ -235,7 +235,8 @@ def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: 
     print(f"  target, all sinks together <= {100 * TARGET:.0f} % of the simulation time: per sample "
           f"{'MET' if ok else 'NOT MET'}: {100 * share:.1f} % (the median share above; against the best simulation "
           f"loop, {100 * both / sim:.1f} %: {1e6 * both:.2f} us against {1e6 * TARGET * sim:.2f} us); over the "
-          f"{revs}-revolution run, per-run costs included: {100 * over:.1f} % ({'met' if over <= TARGET else 'not met'})")
+          f"{revs}-revolution run, per-run costs included: {100 * over:.1f} % "
+          f"({'met' if over <= TARGET else 'not met'})")
     if against:
         t_sim = 1e-6 * against
         over = (n * both + both_setup) / (n * t_sim)

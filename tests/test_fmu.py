@@ -268,7 +268,6 @@ print("SIMULATED", flush=True)
     import os
 
     env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"), PYTHONMALLOC="malloc")
-    _fresh_process("from fmpy import extract; extract(%r)" % str(fmu_path), tmp_path, env)  # cache made up front
     runs = {mode: subprocess.Popen(["valgrind", "--error-exitcode=0", sys.executable, "-c", code, mode], cwd=tmp_path,
                                    env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             for mode in ("guarded", "control")}

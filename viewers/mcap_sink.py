@@ -57,12 +57,12 @@ base64 text of all the sample messages (``_encode_samples``: a table of the 4096
 int64 arithmetic, loops over views from index 0, about 3-4 GB/s: 0.1 us a sample), one the scenes (``_render_scene``: the deflected axis
 and its text) and one the plot messages (``_render_rows``) as whole MCAP message records; the file is written by
 the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
-them, less its Python per message), the chunks compressed by zstd at level -20 (``zstd_level``): zstd's negative levels do not
-entropy-code literals and search less the lower they go; on these chunks (about 450 B a sample, three quarters
-of it base64 text) -20 compresses to 1.27 : 1 in 70 % of the time of -7 (1.36 : 1) and 18 % of the time of
+them, less its Python per message), the chunks compressed by zstd at level -20 (``zstd_level``): zstd's negative
+levels do not entropy-code literals and search less the lower they go; on these chunks (about 450 B a sample, three
+quarters of it base64 text) -20 compresses to 1.27 : 1 in 70 % of the time of -7 (1.36 : 1) and 18 % of the time of
 level 3 (1.84 : 1; zstd's default and mcap-python's); ``zstd_level=1`` gives 1.83 : 1 in 80 % of level 3's time
-(measured on a run's chunks; -20 ran at 2.4-3.7 GB/s here). The kernels are compiled once per
-installation (about 6 s, cached in ``viewers/__pycache__``).
+(measured on a run's chunks; -20 ran at 2.4-3.7 GB/s here). The kernels are compiled once per installation
+(about 6 s, cached in ``viewers/__pycache__``).
 
 What a Foxglove user sees: the 3D panel draws ``/blade_scene`` (the rotor turning, the blade deflected); the Plot
 panel plots the ``/plot`` fields over time (e.g. ``/plot.tip_flap``, ``/plot.root_M_out``) at ``plot_per_rev``
@@ -785,7 +785,8 @@ class _McapWriter:
             body = struct.pack("<QQQQ", lo, hi, at, length) + m + struct.pack("<Q", idx_len) + cs + \
                 struct.pack("<QQ", csize, usize)
             sb.write(struct.pack("<BQ", 0x08, len(body)) + body)
-        offsets.append(SummaryOffset(group_opcode=Opcode.CHUNK_INDEX, group_start=start + g0, group_length=sb.count - g0))
+        offsets.append(SummaryOffset(group_opcode=Opcode.CHUNK_INDEX, group_start=start + g0,
+                                     group_length=sb.count - g0))
         group(Opcode.ATTACHMENT_INDEX, [])
         group(Opcode.METADATA_INDEX, self.metadata_indexes)
         offset_start = start + sb.count
@@ -807,8 +808,9 @@ class McapSink:
     plot_per_rev: ``/plot`` messages per revolution (0: none); display_scale: factor on the deflections drawn in
     the scene (1: true scale); scene_points: points of the scene's elastic axis (11); chunk_bytes: the writer's
     byte limit per chunk (uncompressed); zstd_level: the zstd compression level, -100 to 22 (-20 by default:
-    the file about 45 % larger than at level 3, in a fifth of its time; 1 gives about level 3's size); buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of
-    simulated time or the first waited flush_wall s of wall time (then the complete chunks go to disk).
+    the file about 45 % larger than at level 3, in a fifth of its time; 1 gives about level 3's size);
+    buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of simulated time or the
+    first waited flush_wall s of wall time (then the complete chunks go to disk).
     """
 
     def __init__(self, path, *, chunk_seconds: float = 1.0, compression: str = "zstd", batch_seconds: float = 1.0,

@@ -57,7 +57,8 @@ the strips in Python). At one ``send_columns`` per entity and revolution, with r
 about 6-9 us a sample; so, with 7 scalar entities and strips of 41 points every 8th sample, about 1.1-1.2 us
 (CPU: rerun encodes and writes its chunks on its own threads); with 4 scalar entities about 0.8-1.0 us, three
 quarters of it the scalar rows; as now (2 entities, strips of 11 points) 0.85-1.0 us of CPU in the median of a
-benchmark, 10-12 % of the simulation (``benchmarks/bench_logging.py``), plus about 8 ms per run, most of it rerun's own (the recording
+benchmark, 10-12 % of the simulation (``benchmarks/bench_logging.py``), plus about 8 ms per run, most of it rerun's
+own (the recording
 stream and its file sink, about 1 ms; the default blueprint, which rerun logs into a store of its own, 2-3 ms;
 the 11 static entities, about 1.3 ms; closing the file, 1-2 ms). A process killed outright (SIGKILL) loses the
 buffered samples, at most ``flush_seconds`` of simulated time or ``flush_wall`` of wall time, on top of what rerun
@@ -311,7 +312,8 @@ class RerunSink:
                                                radii=[0.3], colors=[[150, 150, 150]], labels=["tower"]),
                 static=True, strict=True)
         for e, series in SCALAR_ENTITIES.items():
-            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=[SERIES_COLORS[k % 2] for k in range(len(series))]),
+            colors = [SERIES_COLORS[k % 2] for k in range(len(series))]
+            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=colors),
                     static=True, strict=True)
         rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.08], colors=[[230, 120, 20]],
                                                                   labels=[f"elastic axis, deflections x"
