@@ -40,7 +40,8 @@ Entities:
 Each scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES``
 (all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): two
 entities, 2 rows a sample instead of 7 (rerun's cost goes with the rows: every row carries its row id and both
-timelines; with one entity per view, 4 rows, the scalars cost about twice as much). Each time-series view shows its
+timelines; rerun alone, without the sink, took 0.45-0.55 us a sample for the 7 series as 4 entities and
+0.2-0.3 us as one, per-recording costs included). Each time-series view shows its
 series of an entity by overriding ``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the
 hidden series in that view's legend, where a click shows them. Timelines:
 ``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
