@@ -463,32 +463,6 @@ def test_sink_arguments_are_checked():
             McapSink("x.mcap", **kw)
 
 
-def test_cost_per_sample_of_write(tmp_path):
-    """Measured, not asserted: McapSink.write at 1 deg output (360 samples per revolution)."""
-    sc = load_scenario(DEFAULT)
-    sim = simulator_for(sc)
-    info = run_info(sc, sim.model)
-    T = 2 * math.pi / sc.turbine.Omega
-    batches = [sim.record(T, sc.output_dt, first=(k == 0)) for k in range(8)]
-    n = sum(len(b) for b in batches)
-    assert n == 8 * 360 + 1
-    lines = []
-    for label, kw in (("zstd, scene 36/rev", {}), ("zstd, no scene", {"scene_per_rev": 0}),
-                      ("no compression, scene 36/rev", {"compression": "none"})):
-        best = math.inf
-        for rep in range(3):
-            sink = McapSink(tmp_path / f"cost{rep}.mcap", **kw)
-            sink.open(info)
-            t0 = time.perf_counter()
-            for b in batches:
-                sink.write(b)
-            sink.close()  # the last chunk's compression and the summary are part of the cost
-            best = min(best, time.perf_counter() - t0)
-        size = (tmp_path / "cost0.mcap").stat().st_size
-        lines.append(f"McapSink.write ({label}): {1e6 * best / n:.1f} us per sample, {size / n:.0f} bytes per sample")
-    print("\n" + "\n".join(lines))
-
-
 # --- format 2: the compact encoding of the sample channels ---
 
 def _bits(a):

@@ -10,7 +10,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -21,31 +20,12 @@ rr = pytest.importorskip("rerun")
 from blade_sim.scenario import load_scenario  # noqa: E402
 from blade_sim.simulate import simulate_scenario  # noqa: E402
 from blade_sim.sinks import MemorySink as KeepSink  # noqa: E402
-from blade_sim.sinks import SampleBatch  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from viewers.rerun_sink import SCALAR_ENTITIES, STATIC_ENTITIES, STRIP_ENTITIES, RerunSink, write_rrd  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mod0_rated.toml"
 DURATION = 3.0
-
-
-class TimedRerunSink(RerunSink):
-    """A RerunSink that times its write() and close() calls."""
-
-    def open(self, info):
-        self.t_write = self.t_close = 0.0
-        super().open(info)
-
-    def write(self, batch):
-        t0 = time.perf_counter()
-        super().write(batch)
-        self.t_write += time.perf_counter() - t0
-
-    def close(self):
-        t0 = time.perf_counter()
-        super().close()
-        self.t_close += time.perf_counter() - t0
 
 
 def read_rrd(path):
@@ -90,11 +70,9 @@ def run(tmp_path_factory):
     sc = load_scenario(SCENARIO)
     path = tmp_path_factory.mktemp("rerun") / "run.rrd"
     keep = KeepSink()
-    sink = TimedRerunSink(path)
-    t0 = time.perf_counter()
+    sink = RerunSink(path)
     simulate_scenario(sc, duration=DURATION, progress=False, sinks=(keep, sink))
-    wall = time.perf_counter() - t0
-    return {"scenario": sc, "path": path, "keep": keep, "sink": sink, "wall": wall, "read": read_rrd(path)}
+    return {"scenario": sc, "path": path, "keep": keep, "sink": sink, "read": read_rrd(path)}
 
 
 def test_needs_a_destination():
@@ -233,35 +211,6 @@ def test_write_rrd(run, tmp_path):
     cli = _rerun_cli()
     if cli is not None:
         assert subprocess.run([cli, "rrd", "verify", str(path)], capture_output=True, timeout=60).returncode == 0
-
-
-def test_write_cost(run, tmp_path, capsys):
-    """Printed, not asserted: RerunSink.write per sample at 1 deg output against the simulation per sample."""
-    keep, sc = run["keep"], run["scenario"]
-    assert abs(sc.output_dt * sc.turbine.Omega - math.radians(1.0)) < 1e-9  # 1 deg output, 360 samples a rev
-    # the simulation alone (JIT warm after the fixture's run)
-    k2 = KeepSink()
-    t0 = time.perf_counter()
-    simulate_scenario(sc, duration=DURATION, progress=False, sinks=(k2,))
-    sim = (time.perf_counter() - t0) / k2.n
-    # RerunSink.write: the recorded revolutions written 5 times over (10 revolutions, 3601 samples)
-    sink = TimedRerunSink(tmp_path / "cost.rrd")
-    sink.open(keep.info)
-    n = 0
-    for _ in range(5):
-        for bt in keep.batches:
-            sink.write(bt)
-            n += len(bt)
-    sink.close()
-    w, c = sink.t_write / n, sink.t_close / n
-    fx = run["sink"]
-    with capsys.disabled():
-        print(f"\nRerunSink at 1 deg output (360 samples/rev, strips every {sink.strip_every}th sample, "
-              f"{len(sink._stations)} points each):\n"
-              f"  write: {1e6 * w:.2f} us/sample (+ close/flush {1e6 * c:.2f} us/sample) over {n} samples; "
-              f"in the 3 s run: {1e6 * fx.t_write / fx.n_samples:.2f} us/sample\n"
-              f"  simulation alone: {1e6 * sim:.2f} us/sample -> the sink adds {100 * (w + c) / sim:.0f} % "
-              f"to the run; file {os.path.getsize(tmp_path / 'cost.rrd') / n:.0f} B/sample")
 
 
 def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
