@@ -29,7 +29,6 @@ from types import MappingProxyType
 
 import numpy as np
 import scipy.integrate
-import scipy.linalg
 import scipy.optimize
 
 from .errors import InputError
@@ -407,7 +406,7 @@ def floquet(Phi, T: float, *, trace_integral: float | None = None, frequency_hin
             raise InputError(_SRC, "trace_integral", f"must be a finite number, got {trace_integral!r}")
     parsed = _groups_cached(groups, n)
 
-    lam, V = scipy.linalg.eig(Phi)
+    lam, V = np.linalg.eig(Phi)  # LAPACK geev, as scipy.linalg.eig, without its checks' overhead
     V = _unit_columns(V)
     w = 2.0 * math.pi / T
     with np.errstate(divide="ignore"):
@@ -427,18 +426,21 @@ def floquet(Phi, T: float, *, trace_integral: float | None = None, frequency_hin
         names = tuple(g[0] for g in parsed)
         best = np.argmax(part, axis=0)
         labels = tuple(names[b] if part[b, j] > 0 else None for j, b in enumerate(best))
+        # the sign of omega from each labelled column's rate/displacement ratio over the rows of its group
+        qi = np.zeros(n)  # imaginary part of q_j = <v_d, v_r> / |v_d|^2 (0: no sign)
+        for b, g in enumerate(parsed):
+            pairs = g[2]
+            cols = best == b
+            if pairs is None or not cols.any():
+                continue
+            vd, vr = V[pairs[0]], V[pairs[1]]  # the group's displacement and rate rows, every column
+            den = np.sum(vd.real ** 2 + vd.imag ** 2, axis=0)
+            num = np.sum(np.conj(vd) * vr, axis=0).imag
+            ok = cols & (den > 0)
+            qi[ok] = num[ok] / den[ok]
         for j in range(n):
-            if labels[j] is None:
-                continue
-            pairs = parsed[best[j]][2]
-            if pairs is None:
-                continue
-            vd, vr = V[pairs[0], j], V[pairs[1], j]
-            den = float(np.sum(np.abs(vd) ** 2))
-            if den > 0:
-                q = np.sum(np.conj(vd) * vr) / den
-                if abs(q.imag) > 1e-6 * w:
-                    signs[j] = 1 if q.imag > 0 else -1
+            if labels[j] is not None and abs(qi[j]) > 1e-6 * w:
+                signs[j] = 1 if qi[j] > 0 else -1
     hints = _hints(frequency_hint, parsed, labels, V, n)
     omega = np.array([_branch(float(p[j]), w, hints[j], signs[j]) for j in range(n)])
 

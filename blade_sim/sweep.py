@@ -307,8 +307,10 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
         startup = POOL_STARTUP_FORK if multiprocessing.get_start_method() == "fork" else POOL_STARTUP
         if n_workers > 1 and per_point * len(todo) > 2.0 * startup:
             executor = cf.ProcessPoolExecutor(max_workers=n_workers)
-            # tasks of about 50 ms (the progress bar moves; a worker keeps its models from task to task)
-            chunk = chunk or min(math.ceil(len(todo) / n_workers), max(1, math.ceil(0.05 / max(per_point, 1e-6))))
+            # tasks of about 50 ms (the progress bar moves; a worker keeps its models from task to task), as many
+            # for every worker, so that none is left with the last task alone
+            tasks = n_workers * max(1, round(per_point * len(todo) / (0.05 * n_workers)))
+            chunk = chunk or max(1, math.ceil(len(todo) / tasks))
         else:
             executor = _Serial()
             chunk = 1
