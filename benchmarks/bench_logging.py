@@ -205,10 +205,11 @@ def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: 
     print(f"  simulation alone: {1e6 * sim:.2f} us/sample (its revolution loop, best run: {1e3 * sim * n:.1f} ms)")
     print("  the recorders on the samples of a run:")
     print(f"  {'':<10} {'per sample, wall':>33} {'CPU':>9}  {'per run (wall, CPU)':>21}  {'over the run':>12}  file")
-    per, cpu, setup, setup_cpu = {}, {}, {}, {}
+    per, cpu, setup, setup_cpu, per_rep = {}, {}, {}, {}, {}
     for kind in KINDS[1:]:
         pw = [(r[kind]["wall"] - r["empty " + kind]["wall"]) / n for r in rec]
         pc = [(r[kind]["cpu"] - r["empty " + kind]["cpu"]) / n for r in rec]
+        per_rep[kind] = [max(w, c) for w, c in zip(pw, pc)]  # per sample, the larger of wall and CPU
         su = [r["empty " + kind]["wall"] for r in rec]
         per[kind], cpu[kind], setup[kind] = med(pw), med(pc), med(su)
         setup_cpu[kind] = med(r["empty " + kind]["cpu"] for r in rec)
@@ -225,8 +226,7 @@ def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: 
     # the share in each repetition: the recorders' cost against the simulation loop of the same repetition, run
     # just before them (a shared machine's speed drifts by tens of percent within a minute; the two sides of one
     # repetition see about the same machine)
-    shares = {kind: [max(r[kind]["wall"] - r["empty " + kind]["wall"], r[kind]["cpu"] - r["empty " + kind]["cpu"])
-                     / lp["none"]["loop"] for r, lp in zip(rec, loops)] for kind in KINDS[1:]}
+    shares = {kind: [c * n / lp["none"]["loop"] for c, lp in zip(per_rep[kind], loops)] for kind in KINDS[1:]}
     print(f"  share of the simulation loop of the same repetition (the larger of wall and CPU), median [min, max]: "
           + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
                       for k, v in shares.items()))
