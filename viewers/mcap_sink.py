@@ -129,6 +129,7 @@ import binascii
 import itertools
 import json
 import math
+import os
 import struct
 import sys
 import time
@@ -731,8 +732,6 @@ class _McapWriter:
     def _writev(self, parts) -> None:
         """Write the byte strings ``parts`` in order with one system call, bypassing the file object's buffer
         (flushed first); a file object without a descriptor gets them joined."""
-        import os
-
         total = sum(len(p) for p in parts)
         self.pos += total
         try:
