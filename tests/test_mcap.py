@@ -670,3 +670,33 @@ def test_damaged_chunk_ends_the_read(recording, tmp_path):
     rec = read_recording(bad)
     assert not rec.complete and len(rec.batch) == 480
     assert_same(rec.batch, head(_concat(mem.batches), 480), tol=0)
+
+
+def test_message_index_records_follow_the_spec():
+    """The message index records of a chunk (``_index_records``; its numba version where present): one per channel
+    in ascending id order (opcode 0x07, record length, channel id, the entries' byte length, then (log_time,
+    offset) pairs in the order the messages were added), as the MCAP spec lays them out, against a dict-built
+    reference."""
+    from viewers.mcap_sink import _index_records, _index_records_jit
+
+    rng = np.random.default_rng(3)
+    E = 57
+    ent = np.stack([rng.integers(1, 7, E), rng.integers(0, 10**12, E), np.cumsum(rng.integers(31, 900, E))], axis=1)
+    ref = {}
+    for c, t, o in ent.tolist():
+        ref.setdefault(c, []).append((t, o))
+    expect = b"".join(struct.pack("<BQHI", 0x07, 2 + 4 + 16 * len(v), c, 16 * len(v)) +
+                      b"".join(struct.pack("<QQ", t, o) for t, o in v) for c, v in sorted(ref.items()))
+    for fn in (_index_records, _index_records_jit):
+        if fn is None:
+            continue
+        out = np.zeros(31 * E, dtype=np.uint8)
+        chans, span = np.zeros((E, 3), dtype=np.int64), np.zeros(3, dtype=np.int64)
+        C = fn(ent, out, chans, span)
+        assert C == len(ref)
+        assert bytes(out[:span[2]]) == expect
+        assert span[0] == ent[:, 1].min() and span[1] == ent[:, 1].max()
+        starts = [0]
+        for c, v in sorted(ref.items()):
+            starts.append(starts[-1] + 15 + 16 * len(v))
+        assert chans[:C].tolist() == [[c, len(v), s] for (c, v), s in zip(sorted(ref.items()), starts)]

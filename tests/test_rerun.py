@@ -114,7 +114,7 @@ def test_values_and_timelines(run):
         "tip_flap", "tip_lag", "tip_torsion", "root_M_out", "mc_M_out", "root_M_in", "mc_M_in"]
     for e in SCALAR_ENTITIES:
         np.testing.assert_allclose(column(ents[e], "sim_time"), b.t, rtol=0, atol=1e-9)
-    rev = column(ents["tip/deflections"], "revolution")
+    rev = column(ents["signals"], "revolution")
     np.testing.assert_array_equal(rev, np.floor((b.psi - b.psi[0]) / (2 * math.pi) + 1e-9))
     assert rev[0] == 0 and rev[-1] == 2 and np.all(np.diff(rev) >= 0)  # 2 revolutions: the last sample starts #2
 
@@ -162,8 +162,7 @@ def test_blueprint(run):
     assert kinds == ["3D", "TimeSeries", "TimeSeries", "TimeSeries", "TimeSeries"], views
     queries = [v["query"] for v in views.values()]
     assert {"/blade/**", "/scene/**"} in queries
-    assert sorted(map(sorted, queries)).count(["/tip/deflections"]) == 2
-    assert sorted(map(sorted, queries)).count(["/root/moments"]) == 2
+    assert sorted(map(sorted, queries)).count(["/signals"]) == 4
     # each time-series view shows its series of the entity: flap and lag; torsion; M_out; M_in (two methods each)
     shown = {}
     for c in reader.stream(store=store):
@@ -171,12 +170,11 @@ def test_blueprint(run):
         if "SeriesLines:visible_series" in rb.schema.names:
             ent = c.entity_path.split("/overrides/")[1].split("/visualizers")[0]
             shown.setdefault(ent, []).append(tuple(rb.column("SeriesLines:visible_series").to_pylist()[0]))
-    assert sorted(shown["tip/deflections"]) == [(False, False, True), (True, True, False)]
-    assert sorted(shown["root/moments"]) == [(False, False, True, True), (True, True, False, False)]
-    labels = {e: [label for _, label in series] for e, series in SCALAR_ENTITIES.items()}
-    assert [lab.split(" [")[0] for lab in labels["tip/deflections"]] == ["tip flap", "tip lag", "tip torsion"]
-    assert all(lab.startswith("M_out") for lab in labels["root/moments"][:2])
-    assert all(lab.startswith("M_in") for lab in labels["root/moments"][2:])
+    labels = [label.split(" [")[0] for _, label in SCALAR_ENTITIES["signals"]]
+    views = {tuple(lab for lab, on in zip(labels, v) if on) for v in shown["signals"]}
+    assert views == {("tip flap", "tip lag"), ("tip torsion",),
+                     ("M_out, force summation", "M_out, moment-curvature"),
+                     ("M_in, force summation", "M_in, moment-curvature")}, views
 
 
 def _rerun_cli():
@@ -206,8 +204,8 @@ def test_write_rrd(run, tmp_path):
         assert ents[e]["timelines"] == {"sim_time", "revolution"}
     for e in SCALAR_ENTITIES:
         assert ents[e]["rows"] == len(b)
-    np.testing.assert_array_equal(column(ents["root/moments"], "Scalars:scalars"),
-                                  column(ref["root/moments"], "Scalars:scalars"))
+    np.testing.assert_array_equal(column(ents["signals"], "Scalars:scalars"),
+                                  column(ref["signals"], "Scalars:scalars"))
     cli = _rerun_cli()
     if cli is not None:
         assert subprocess.run([cli, "rrd", "verify", str(path)], capture_output=True, timeout=60).returncode == 0
@@ -239,8 +237,8 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     sink.close()
     assert sent == sorted(sent) and 0 < sent[0] < sent[-1] == keep.n  # each write of 1.5 s flushes
     ents, _ = read_rrd(tmp_path / "often.rrd")
-    assert ents["tip/deflections"]["rows"] == keep.n and len(ents["tip/deflections"]["chunks"]) >= 2
-    np.testing.assert_array_equal(column(ents["tip/deflections"], "Scalars:scalars").reshape(-1, 3)[:, 0],
+    assert ents["signals"]["rows"] == keep.n and len(ents["signals"]["chunks"]) >= 2
+    np.testing.assert_array_equal(column(ents["signals"], "Scalars:scalars").reshape(-1, 7)[:, 0],
                                   keep.joined().outputs[:, list(keep.info.output_names).index("tip_flap")])
 
 

@@ -357,19 +357,39 @@ def _b64_into(src, i, j, tbl, pairs, out, pos) -> int:
     return pos
 
 
-def _encode_samples(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits, lit_off, tbl, pairs, out,
-                    ends):
-    """The sample messages of every group bounds[g]:bounds[g + 1], topic after topic, into out (ends[4 g + p] the
-    end of topic p's message of group g), as the %-templates of ``McapSink._templates`` make them: each topic is a
+def _put_u64(out, pos, x) -> None:
+    """x (an integer >= 0) as a little-endian u64 at out[pos:pos + 8]."""
+    for i in range(8):
+        out[pos + i] = (x >> (8 * i)) & 255
+
+
+def _encode_block(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits, lit_off, tbl, pairs, cids, tg,
+                  srec, srows, stimes, prec, prows, ptimes, out, gend, ent, eend) -> None:
+    """The message records of every group bounds[g]:bounds[g + 1], group after group, into out: its four sample
+    messages (topic after topic, log time tg[g]), then its display messages (the scene records srec (Fs, length)
+    and the /plot records prec whose rows srows / prows fall in the group, log times stimes / ptimes); gend[g] the
+    end of group g's records, ent[eend[g - 1]:eend[g]] their message index entries (channel id, log time, offset
+    from the group's first record). cids: the channel ids of the four sample topics, the scene and the plot.
+
+    A sample message's JSON text is made as the %-templates of ``McapSink._templates`` make it: each topic is a
     program of items (kind, arg): 0 literal lits[lit_off[arg]:lit_off[arg + 1]], 1 the group's sample count, 2 the
     base64 of row arg of rows (the float64 bytes of t, psi, the outputs: (R, 8 M)), 3 of the state rows (st: bytes,
-    ns8 a row), 4 of the input rows (inp, ni8 a row; the first row only when const[g]). Compiled by numba where
-    present (``_encode_samples_jit``)."""
+    ns8 a row), 4 of the input rows (inp, ni8 a row; the first row only when const[g]); its record head (``_MSG``:
+    opcode 5, length, channel id, sequence 0, log and publish time) is written in front of it. Compiled by numba
+    where present (``_encode_block_jit``); used only then (the numpy path adds the template texts one by one)."""
     pos = 0
+    e = 0
+    fs = 0
+    fp = 0
+    Fs, Ls = srec.shape
+    Fp, Lp = prec.shape
     for g in range(bounds.shape[0] - 1):
         a = bounds[g]
         b = bounds[g + 1]
+        g0 = pos
         for p in range(4):
+            r0 = pos
+            pos += 31  # the record head, written below
             for it in range(start[p], start[p + 1]):
                 k = kind[it]
                 x = arg[it]
@@ -392,10 +412,90 @@ def _encode_samples(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, li
                     pos = _b64_into(st, ns8 * a, ns8 * b, tbl, pairs, out, pos)
                 else:
                     pos = _b64_into(inp, ni8 * a, ni8 * (a + 1 if const[g] else b), tbl, pairs, out, pos)
-            ends[4 * g + p] = pos
-    return pos
+            out[r0] = 5
+            _put_u64(out, r0 + 1, pos - r0 - 9)
+            out[r0 + 9] = cids[p] & 255
+            out[r0 + 10] = cids[p] >> 8
+            for c in range(4):
+                out[r0 + 11 + c] = 0
+            _put_u64(out, r0 + 15, tg[g])
+            _put_u64(out, r0 + 23, tg[g])
+            ent[e, 0] = cids[p]
+            ent[e, 1] = tg[g]
+            ent[e, 2] = r0 - g0
+            e += 1
+        while fs < Fs and srows[fs] < b:
+            out[pos:pos + Ls] = srec[fs]
+            ent[e, 0] = cids[4]
+            ent[e, 1] = stimes[fs]
+            ent[e, 2] = pos - g0
+            e += 1
+            pos += Ls
+            fs += 1
+        while fp < Fp and prows[fp] < b:
+            out[pos:pos + Lp] = prec[fp]
+            ent[e, 0] = cids[5]
+            ent[e, 1] = ptimes[fp]
+            ent[e, 2] = pos - g0
+            e += 1
+            pos += Lp
+            fp += 1
+        gend[g] = pos
+        eend[g] = e
 
 
+def _index_records(ent, out, chans, span) -> int:
+    """The message index records (opcode 0x07) of a chunk from its entries ent (E, 3: channel id, log time, offset
+    in the chunk's records), one per channel in ascending id order, its entries in their order in ent, into out
+    (at least 15 + 16 E bytes a channel); chans[c] = (channel id, messages, the record's offset from the first) for
+    the C channels; span = (min log time, max log time, the records' length). Returns C. Compiled by numba where
+    present; the same loops run in Python without it (a chunk has a few dozen entries)."""
+    E = ent.shape[0]
+    top = 0
+    lo = ent[0, 1]
+    hi = ent[0, 1]
+    for i in range(E):
+        if ent[i, 0] > top:
+            top = ent[i, 0]
+        if ent[i, 1] < lo:
+            lo = ent[i, 1]
+        if ent[i, 1] > hi:
+            hi = ent[i, 1]
+    count = np.zeros(top + 1, dtype=np.int64)
+    for i in range(E):
+        count[ent[i, 0]] += 1
+    at = np.zeros(top + 1, dtype=np.int64)  # where each channel's next entry goes
+    pos = 0
+    C = 0
+    for c in range(top + 1):
+        if count[c] > 0:
+            n = count[c]
+            chans[C, 0] = c
+            chans[C, 1] = n
+            chans[C, 2] = pos
+            C += 1
+            out[pos] = 7
+            _put_u64(out, pos + 1, 2 + 4 + 16 * n)
+            out[pos + 9] = c & 255
+            out[pos + 10] = c >> 8
+            L = 16 * n
+            for k in range(4):
+                out[pos + 11 + k] = (L >> (8 * k)) & 255
+            at[c] = pos + 15
+            pos += 15 + 16 * n
+    for i in range(E):
+        c = ent[i, 0]
+        _put_u64(out, at[c], ent[i, 1])
+        _put_u64(out, at[c] + 8, ent[i, 2])
+        at[c] += 16
+    span[0] = lo
+    span[1] = hi
+    span[2] = pos
+    return C
+
+
+_NO_ROWS = np.zeros(0, dtype=np.int64)
+_NO_RECS = np.zeros((0, 1), dtype=np.uint8)
 _NO_SECTOR = -(2 ** 62)  # the sector of a non-finite azimuth
 
 
@@ -464,14 +564,18 @@ try:  # compiled where numba is present (as blade_sim's kernels); else the numpy
     _render_scene_jit = numba.njit(cache=True)(with_globals(_render_scene, _put=_put_jit,
                                                             _put_time=numba.njit(cache=True, inline="always")(
                                                                 _put_time)))
-    _encode_samples_jit = numba.njit(cache=True)(
-        with_globals(_encode_samples, _b64_into=numba.njit(cache=True, inline="always")(_b64_into)))
+    _put_u64_jit = numba.njit(cache=True, inline="always")(_put_u64)
+    _encode_block_jit = numba.njit(cache=True)(
+        with_globals(_encode_block, _b64_into=numba.njit(cache=True, inline="always")(_b64_into),
+                     _put_u64=_put_u64_jit))
+    _index_records_jit = numba.njit(cache=True)(with_globals(_index_records, _put_u64=_put_u64_jit))
     _sectors_jit = numba.njit(cache=True)(_sectors)
     _put_time_jit = numba.njit(cache=True, inline="always")(_put_time)
     _render_rows_jit = numba.njit(cache=True)(with_globals(_render_rows, _put=_put_jit, _put_time=_put_time_jit))
     _const_groups_jit = numba.njit(cache=True)(_const_groups)
 except ImportError:  # pragma: no cover - hosts without numba
-    _render_jit = _render_scene_jit = _encode_samples_jit = _sectors_jit = _render_rows_jit = None
+    _render_jit = _render_scene_jit = _encode_block_jit = _sectors_jit = _render_rows_jit = None
+    _index_records_jit = None
     _const_groups_jit = None
 
 
@@ -631,7 +735,8 @@ class _McapWriter:
         self.n_messages = 0
         self.t_start, self.t_end = None, 0
         self.buf = bytearray()  # the chunk in progress: its records
-        self.index = {}  # its message index: channel id -> [log_time, offset, log_time, offset, ...]
+        self.index = {}  # its message index of add / add_records: channel id -> [log_time, offset, ...]
+        self.blocks = []  # and of add_block: (entries (E, 3), the block's offset in buf)
 
     # --- before the first chunk ---
     def _write(self, data) -> None:
@@ -693,25 +798,52 @@ class _McapWriter:
         if len(buf) > self.chunk_bytes:
             self.flush()
 
+    def add_block(self, block, ent) -> None:
+        """Append message records made elsewhere (``_encode_block``: any channels) to the chunk in progress;
+        ent (E, 3) int64: their channel id, log time and offset from the block's start."""
+        self.blocks.append((ent, len(self.buf)))
+        self.buf += block
+        if len(self.buf) > self.chunk_bytes:
+            self.flush()
+
+    def _entries(self) -> np.ndarray:
+        """The chunk's message index entries (E, 3: channel id, log time, offset in the chunk's records) of
+        ``add``/``add_records`` (per channel, in their order) and of ``add_block``."""
+        parts = []
+        for cid, lst in self.index.items():
+            e = np.empty((len(lst) >> 1, 3), dtype=np.int64)
+            e[:, 0] = cid
+            e[:, 1:] = np.asarray(lst, dtype=np.int64).reshape(-1, 2)
+            parts.append(e)
+        for ent, off in self.blocks:
+            e = np.array(ent, dtype=np.int64)
+            e[:, 2] += off
+            parts.append(e)
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
     def flush(self) -> None:
         """Close the chunk in progress (if it holds a message) and write it with its message indexes; flush the
         file. The chunk's pieces go to the file in one ``os.writev`` (no copy of the compressed chunk)."""
-        if self.index:
-            data, index = self.buf, self.index
-            self.buf, self.index = bytearray(), {}
-            lo, hi, recs, counts = None, 0, [], self.message_counts
-            for cid in sorted(index):
-                lst = index[cid]  # log_time, offset, log_time, offset, ...
-                n = len(lst) >> 1
-                tl = lst[0::2]
-                a, b = min(tl), max(tl)
-                lo = a if lo is None or a < lo else lo
-                hi = b if b > hi else hi
-                counts[cid] = counts.get(cid, 0) + n
-                self.n_messages += n
-                recs.append((cid, _INDEX.pack(0x07, 2 + 4 + 16 * n, cid, 16 * n) + struct.pack(f"<{2 * n}Q", *lst)))
+        if self.index or self.blocks:
+            if not self.index and len(self.blocks) == 1 and self.blocks[0][1] == 0:
+                ent = self.blocks[0][0]  # one block from the chunk's start: its entries as they are
+            else:
+                ent = self._entries()
+            data = self.buf
+            self.buf, self.index, self.blocks = bytearray(), {}, []
+            E = len(ent)
+            idx = np.empty(31 * E, dtype=np.uint8)  # at most E channels: 15 bytes each and 16 an entry
+            chans = np.empty((E, 3), dtype=np.int64)
+            span = np.empty(3, dtype=np.int64)
+            C = (_index_records_jit or _index_records)(ent, idx, chans, span)
+            lo, hi, idx_len = span.tolist()
             self.t_start = lo if self.t_start is None else min(self.t_start, lo)
             self.t_end = max(self.t_end, hi)
+            counts = self.message_counts
+            chans = chans[:C].tolist()
+            for cid, n, _ in chans:
+                counts[cid] = counts.get(cid, 0) + n
+            self.n_messages += E
             comp = data if self._compress is None else self._compress(data)
             crc = 0 if self.compression == "zstd" else zlib.crc32(data)
             cs = self._cs
@@ -719,14 +851,12 @@ class _McapWriter:
                 struct.pack("<Q", len(comp))
             start = self.pos
             chunk_len = len(head) + len(comp)
-            offsets, at = {}, start + chunk_len
-            for cid, rec in recs:
-                offsets[cid] = at
-                at += len(rec)
+            at = start + chunk_len
             # message_start/end_time, chunk_start_offset, chunk_length, message_index_offsets, message_index_length,
             # compressed_size, uncompressed_size: the fields of its ChunkIndex record (written by finish)
-            self.chunk_indexes.append((lo, hi, start, chunk_len, offsets, at - start - chunk_len, len(comp), len(data)))
-            self._writev([head, comp, *[rec for _, rec in recs]])
+            self.chunk_indexes.append((lo, hi, start, chunk_len, {cid: at + o for cid, _, o in chans}, idx_len,
+                                       len(comp), len(data)))
+            self._writev([head, comp, idx[:idx_len].data])
         self.f.flush()
 
     def _writev(self, parts) -> None:
@@ -918,6 +1048,7 @@ class McapSink:
                 meta = {"producer": "blade-sim", "plot_per_rev": str(self.plot_per_rev)}
             self._channels[topic] = w.register_channel(topic=topic, message_encoding="json", schema_id=sid,
                                                        metadata=meta)
+        self._cids = np.asarray([self._channels[t] for t in TOPICS], dtype=np.int64)  # sample topics, scene, plot
         self._file.flush()  # header and metadata to disk (no chunk yet: the schemas and channels wait for the first)
         self._writer = w
         self._templates()
@@ -1025,8 +1156,9 @@ class McapSink:
         """Write the pending rows in groups bounds[k]:bounds[k+1] (each within one message window and one chunk);
         self._done counts the rows written (a group counts as written just before its messages are added).
 
-        The messages of all the groups are made at once: the sample messages by ``_sample_messages``, the
-        display messages by ``_scene_messages`` and ``_plot_messages``; then they are added group by group."""
+        The messages of all the groups are made at once: the display messages by ``_scene_messages`` and
+        ``_plot_messages``, the sample messages with them by ``_emit_blocks`` (numba), else by
+        ``_sample_messages``; then they are added group by group."""
         w, ch = self._writer, self._channels
         add = w.add
         i0, i1 = int(bounds[0]), int(bounds[-1])
@@ -1046,9 +1178,13 @@ class McapSink:
             const = chg[bnd[1:] - 1] == chg[bnd[:-1]]
         data = np.empty((2 + out.shape[1], len(t)))  # t, psi, the outputs: one contiguous row each
         data[0], data[1], data[2:] = t, psi, out.T
+        scene, plot = self._scene_messages(tn, psi, st), self._plot_messages(tn, data)
+        if (self._jit and _encode_block_jit is not None and _LITTLE
+                and all(isinstance(m[2], np.ndarray) or len(m[0]) == 0 for m in (scene, plot))):
+            self._emit_blocks(i0, bounds, ckl, tn, data, st, inp, bnd, const, scene, plot)
+            return
         samples = self._sample_messages(data, st, inp, bnd, const)
-        display = [("/blade_scene", *self._scene_messages(tn, psi, st), [0]), ("/plot", *self._plot_messages(tn, data),
-                                                                              [0])]
+        display = [("/blade_scene", *scene, [0]), ("/plot", *plot, [0])]
         for k in range(len(bounds) - 1):
             a, b = bounds[k], bounds[k + 1]
             c = ckl[k]
@@ -1076,28 +1212,58 @@ class McapSink:
                     at[0] = f1
             self.n_samples += m
 
+    def _emit_blocks(self, i0, bounds, ckl, tn, data, st, inp, bnd, const, scene, plot) -> None:
+        """``_emit`` with numba: one ``_encode_block`` call makes the records of every group (its sample messages
+        and its display messages) and their message index entries; each group's block is added to the chunk in
+        one ``add_block``."""
+        w = self._writer
+        G = len(bounds) - 1
+        M = data.shape[1]
+        ns8, ni8 = 8 * st.shape[1], 8 * inp.shape[1]
+        st_u8 = np.ascontiguousarray(st).reshape(-1).view(np.uint8)
+        inp_u8 = np.ascontiguousarray(inp).reshape(-1).view(np.uint8)
+        kind, arg, start, lits, lit_off = self._prog
+
+        def recs(msgs):  # rows, log times, records of a display channel (none: empty arrays)
+            rows, tls, r = msgs
+            if len(rows) == 0:
+                return _NO_ROWS, _NO_ROWS, _NO_RECS
+            return np.asarray(rows, dtype=np.int64), np.asarray(tls, dtype=np.int64), r
+
+        srows, stimes, srec = recs(scene)
+        prows, ptimes, prec = recs(plot)
+        cap = (G * (self._lit_bytes + 4 * (20 + _MSG.size)) + self._n_row_fields * 4 * (8 * M // 3 + G + 1)
+               + 4 * (ns8 * M // 3 + G + 1) + 4 * (ni8 * M // 3 + G + 1)
+               + srec.size + prec.size)  # at least the records' size
+        buf = np.empty(cap, dtype=np.uint8)
+        gend, eend = np.empty(G, dtype=np.int64), np.empty(G, dtype=np.int64)
+        ent = np.empty((4 * G + len(srows) + len(prows), 3), dtype=np.int64)
+        _encode_block_jit(data.view(np.uint8), st_u8, inp_u8, ns8, ni8, bnd, const, kind, arg, start, lits, lit_off,
+                          _B64, _B64_PAIRS, self._cids, tn[bnd[:-1]], srec, srows, stimes, prec, prows, ptimes, buf,
+                          gend, ent, eend)
+        raw = buf.data  # memoryview slices: appended to the chunk without another copy
+        ge, ee = [0] + gend.tolist(), [0] + eend.tolist()
+        sc, pc = np.searchsorted(srows, bnd).tolist(), np.searchsorted(prows, bnd).tolist()
+        nm = self.n_messages
+        for k in range(G):
+            c = ckl[k]
+            if self._chunk_key is not None and c != self._chunk_key:
+                w.flush()  # force the chunk boundary at the time grid: closes the chunk, writes it, flushes the file
+            self._chunk_key = c
+            self._done = i0 + bounds[k + 1]
+            w.add_block(raw[ge[k]:ge[k + 1]], ent[ee[k]:ee[k + 1]])
+            for topic in SAMPLE_TOPICS:
+                nm[topic] += 1
+            nm["/blade_scene"] += sc[k + 1] - sc[k]
+            nm["/plot"] += pc[k + 1] - pc[k]
+            self.n_samples += bounds[k + 1] - bounds[k]
+
     def _sample_messages(self, data, st, inp, bnd, const) -> list:
         """The four sample messages (bytes) of every group bnd[k]:bnd[k + 1] of these rows; const[k]: the group's
-        inputs are one row. With numba: one call of ``_encode_samples`` for all of them; else the %-templates,
-        with one ``binascii.b2a_base64`` per field and message of memoryview slices (no numpy call per field).
-        Both give the same bytes."""
+        inputs are one row. The %-templates, with one ``binascii.b2a_base64`` per field and message of memoryview
+        slices (no numpy call per field): the path without numba (``_encode_block`` makes the same bytes)."""
         M = data.shape[1]
-        G = len(bnd) - 1
         ns8, ni8 = 8 * st.shape[1], 8 * inp.shape[1]
-        if self._jit and _encode_samples_jit is not None and _LITTLE:
-            st_u8 = np.ascontiguousarray(st).reshape(-1).view(np.uint8)
-            inp_u8 = np.ascontiguousarray(inp).reshape(-1).view(np.uint8)
-            kind, arg, start, lits, lit_off = self._prog
-            cap = (G * (self._lit_bytes + 4 * 20) + self._n_row_fields * 4 * (8 * M // 3 + G + 1)
-                   + 4 * (ns8 * M // 3 + G + 1) + 4 * (ni8 * M // 3 + G + 1))  # at least the messages' size
-            buf = np.empty(cap, dtype=np.uint8)
-            ends = np.empty(4 * G, dtype=np.int64)
-            _encode_samples_jit(data.view(np.uint8), st_u8, inp_u8, ns8, ni8, bnd, const, kind, arg, start, lits,
-                                lit_off, _B64, _B64_PAIRS, buf, ends)
-            e = [0] + ends.tolist()
-            raw = buf.data  # memoryview slices: appended to the chunk without another copy
-            return [tuple(raw[e[4 * k + p]:e[4 * k + p + 1]] for p in range(4)) for k in range(G)]
-
         def mv(a):  # the bytes of a C-contiguous little-endian float64 copy (or view) of a
             return memoryview(np.ascontiguousarray(a, dtype="<f8")).cast("B")
 

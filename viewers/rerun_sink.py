@@ -29,26 +29,25 @@ Entities:
 - ``blade/undeformed`` (LineStrips3D): the undeflected, preconed axis (2 points) at the same rows.
 - ``scene/hub`` (Points3D, static): the hub centre at the origin, radius hub_offset / 2.
 - ``scene/tower`` (LineStrips3D, static): from the hub centre down to the ground, length hub_height along +X.
-- ``tip/deflections`` (Scalars, three series): the outputs tip_flap [m], tip_lag [m] (positive against the
-  rotation, the paper's h) and tip_torsion [rad].
-- ``root/moments`` (Scalars, N m, four series): the root out-of-plane bending moment by force summation
-  (root_M_out) and by moment-curvature (mc_M_out), then the in-plane one (root_M_in, mc_M_in).
+- ``signals`` (Scalars, seven series): the tip deflections tip_flap [m], tip_lag [m] (positive against the
+  rotation, the paper's h) and tip_torsion [rad], then the root out-of-plane bending moment by force summation
+  (root_M_out) and by moment-curvature (mc_M_out), and the in-plane one (root_M_in, mc_M_in) [N m].
 - ``info/scenario`` (TextDocument, markdown, static): geometry, display scale, versions and the scenario file;
   ``info/blade`` (TextDocument, static): the blade file's text.
 - ``/`` (ViewCoordinates.DLF, static).
 
-Each scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES``
-(all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): two
-entities, 2 rows a sample instead of 7 (rerun's cost goes with the rows: every row carries its row id and both
-timelines; rerun alone, without the sink, took 0.45-0.55 us a sample for the 7 series as 4 entities and
-0.2-0.3 us as one, per-recording costs included). Each time-series view shows its
-series of an entity by overriding ``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the
-hidden series in that view's legend, where a click shows them. Timelines:
+The scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES``
+(all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): one
+entity, 1 row a sample (rerun's cost goes with the rows: every row carries its row id and both timelines; rerun
+alone, without the sink, took 0.29 us a sample of CPU for the 7 series as 2 entities and 0.16 us as one, per-recording
+costs included; it was 7 entities, then 4, then 2). Each time-series view shows some of the series by overriding
+``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the hidden series in that view's legend,
+where a click shows them. Timelines:
 ``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
 psi_0 the first sample's azimuth of the recording).
 
 Batching (the cost of logging): ``write`` only buffers the batch (the scalar columns, and the states at the strip
-rows); the buffer is sent with one ``rr.send_columns`` per entity (4 calls) when it holds ``flush_seconds`` of
+rows); the buffer is sent with one ``rr.send_columns`` per entity (3 calls: the signals, the two strips) when it holds ``flush_seconds`` of
 simulated time (default 30 s, 20 revolutions at 40 rpm, 7200 samples at 1 deg; it was 10 s: every flush costs
 about 0.2-0.3 ms, 6 calls and as many chunks, 0.1-0.2 us a sample at 10 s), when its first sample was
 buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
@@ -83,8 +82,8 @@ to the quotient so that a sample at exactly psi_0 + 2 pi k, up to rounding, star
 
 Blueprint (``blueprint()``, sent as the default blueprint of the file / viewer): a horizontal split, the 3D view
 of ``blade/**`` and ``scene/**`` on the left (3/5), on the right a column of four time-series views: tip flap and
-lag [m] and tip torsion [rad] (both of ``tip/deflections``), root out-of-plane moment and root in-plane moment
-(both of ``root/moments``: force summation against moment-curvature).
+lag [m], tip torsion [rad], root out-of-plane moment and root in-plane moment [N m] (force summation against
+moment-curvature), each showing its series of ``signals``.
 
 Reading a file back in rerun 0.41 (there is no ``rerun.dataframe`` / ``rerun.recording`` module any more)::
 
@@ -105,20 +104,20 @@ import numpy as np
 
 __all__ = ["RerunSink", "write_rrd", "strip_stations", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
-# entity -> its series: (output name, series label with unit), one instance of Scalars each. Two entities, so that a
-# sample is 2 rows (rerun's cost goes with the rows: every row carries its row id and both timelines); the four
-# time-series views of the blueprint each show some of an entity's series (VIEWS)
+# entity -> its series: (output name, series label with unit), one instance of Scalars each. One entity, so that a
+# sample is 1 row (rerun's cost goes with the rows: every row carries its row id and both timelines); the four
+# time-series views of the blueprint each show some of its series (VIEWS)
 SCALAR_ENTITIES = {
-    "tip/deflections": (("tip_flap", "tip flap [m]"), ("tip_lag", "tip lag [m]"), ("tip_torsion", "tip torsion [rad]")),
-    "root/moments": (("root_M_out", "M_out, force summation [N m]"), ("mc_M_out", "M_out, moment-curvature [N m]"),
-                     ("root_M_in", "M_in, force summation [N m]"), ("mc_M_in", "M_in, moment-curvature [N m]")),
+    "signals": (("tip_flap", "tip flap [m]"), ("tip_lag", "tip lag [m]"), ("tip_torsion", "tip torsion [rad]"),
+                ("root_M_out", "M_out, force summation [N m]"), ("mc_M_out", "M_out, moment-curvature [N m]"),
+                ("root_M_in", "M_in, force summation [N m]"), ("mc_M_in", "M_in, moment-curvature [N m]")),
 }
 # the time-series views: name, entity, the series it shows (SeriesLines.visible_series overridden in the view)
 VIEWS = (
-    ("tip flap, lag [m]", "tip/deflections", (True, True, False)),
-    ("tip torsion [rad]", "tip/deflections", (False, False, True)),
-    ("root out-of-plane moment [N m]", "root/moments", (True, True, False, False)),
-    ("root in-plane moment [N m]", "root/moments", (False, False, True, True)),
+    ("tip flap, lag [m]", "signals", (True, True, False, False, False, False, False)),
+    ("tip torsion [rad]", "signals", (False, False, True, False, False, False, False)),
+    ("root out-of-plane moment [N m]", "signals", (False, False, False, True, True, False, False)),
+    ("root in-plane moment [N m]", "signals", (False, False, False, False, False, True, True)),
 )
 SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # the first and second series shown in a view (alternating)
 STRIP_ENTITIES = ("blade/elastic_axis", "blade/undeformed")
@@ -313,7 +312,11 @@ class RerunSink:
                                                radii=[0.3], colors=[[150, 150, 150]], labels=["tower"]),
                 static=True, strict=True)
         for e, series in SCALAR_ENTITIES.items():
-            colors = [SERIES_COLORS[k % 2] for k in range(len(series))]
+            colors = [SERIES_COLORS[0]] * len(series)
+            for _, ent, shown in VIEWS:  # in each view, its first series blue, its second orange
+                if ent == e:
+                    for j, k in enumerate(k for k, on in enumerate(shown) if on):
+                        colors[k] = SERIES_COLORS[j % 2]
             rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=colors),
                     static=True, strict=True)
         rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.08], colors=[[230, 120, 20]],
@@ -338,7 +341,10 @@ class RerunSink:
 
     def _send_scalars(self, t, psi, scal) -> None:
         """One send_columns per scalar entity: rows t, values scal[:, k]. The columns are built directly
-        (``rr.ComponentColumn`` of a ``ScalarBatch``, unit partitions), not by ``Scalars.columns``."""
+        (``rr.ComponentColumn`` of a ``ScalarBatch`` made from an arrow array, which rerun takes as it is: from a
+        numpy array it converts and checks the values, 0.03 us a value), not by ``Scalars.columns``."""
+        import pyarrow as pa
+
         rr = _rr()
         rec = self.rec
         idx = [rr.TimeColumn("sim_time", duration=t), rr.TimeColumn("revolution", sequence=self._rev(psi))]
@@ -347,10 +353,11 @@ class RerunSink:
         c0 = 0
         for e, w in zip(self._entities, self._widths):
             if w == 1:
-                col = rr.ComponentColumn(desc, rr.components.ScalarBatch(np.ascontiguousarray(scal[:, c0])))
+                col = rr.ComponentColumn(desc, rr.components.ScalarBatch(pa.array(np.ascontiguousarray(scal[:, c0]))))
             else:  # w instances a row: one list of w scalars per row
                 col = rr.ComponentColumn(desc, rr.components.ScalarBatch(
-                    np.ascontiguousarray(scal[:, c0:c0 + w]).reshape(-1)), lengths=np.full(m, w, dtype=np.int32))
+                    pa.array(np.ascontiguousarray(scal[:, c0:c0 + w]).reshape(-1))),
+                    lengths=np.full(m, w, dtype=np.int32))
             c0 += w
             rec.send_columns(e, indexes=idx, columns=[col], strict=True)
         self.n_sent += len(t)
