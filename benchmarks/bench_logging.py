@@ -11,15 +11,19 @@ interleaved (each repetition runs every case once):
 
 1. The recorders on their own (the figures the target is checked on): the samples of one run (a revolution per
    batch, as ``simulate_scenario`` gives them) are recorded once, then written by RerunSink, by McapSink and by
-   both, the way a run calls them (open, a write per revolution, close), into files in a temporary directory;
-   and each case once more without samples (open, close). Per run: the time of the run without samples (rerun's
+   both, the way a run calls them (open, a write per revolution, close), into files in a temporary directory:
+   all the run's batches ("full"), its first fifth ("short", ``--revs`` / 5 revolutions) and none ("empty":
+   open, close). A recorder's cost is a + b n for n samples: per sample, b = (time of the full run - time of the
+   short one) / (the samples between them), everything the samples cost, the writes and what close() does with
+   them (rerun encodes and writes its chunks on its own threads: close() waits for them); per run, a = time of
+   the short run - b n_short: what a run costs whatever its length, the empty run's time (rerun's
    RecordingStream, file sink, blueprint, static entities and its closing; MCAP's header, metadata, summary and
-   footer). Per sample: (time with the samples - time without) / samples: everything the samples cost, the
-   writes and what close() does with them (rerun encodes and writes its chunks on its own threads: close() waits
-   for them). Wall time and CPU time (``time.process_time``: every thread of the process); the target is
-   checked on the larger of the two (rerun's threads run beside the caller on an idle second core and are hidden
-   from the wall clock, not on a busy machine). Without the simulation in between, these differences are steady
-   to a few hundredths of a microsecond, where a difference of two simulation loops is not (below).
+   footer) and what the first samples cost once (rerun spends about 2-3 ms on its first data: measured with
+   rerun-sdk alone, 7200 rows cost 4.2 ms and 72000 18.3 ms). Wall time and CPU time (``time.process_time``:
+   every thread of the process); the target is checked on the larger of the two (rerun's threads run beside
+   the caller on an idle second core and are hidden from the wall clock, not on a busy machine). Without the
+   simulation in between, these differences are steady to a few hundredths of a microsecond in a quiet phase of
+   the machine, where a difference of two simulation loops is not (below).
 2. In the run (a cross-check): ``simulate_scenario`` with no recorder, with each and with both; every run gets,
    after the recorders, a probe sink, opened after theirs and closed after theirs, so that the time from its
    open to its close is the revolution loop (simulation and the recorders' writes) and the recorders' close; the
@@ -30,8 +34,9 @@ interleaved (each repetition runs every case once):
    inside their write calls per sample. These are differences of two simulation runs: on a shared machine they
    scatter by several microseconds a sample.
 
-The target is checked per repetition: each repetition runs the simulation alone first, then the recorders,
-then the runs with them, and the recorders' cost of that repetition is divided by its own simulation loop (the
+The target is checked per repetition on the cost per sample: each repetition runs the simulation alone first,
+then the recorders, then the runs with them, and the recorders' cost of that repetition is divided by its own
+simulation loop (the
 speed of a shared machine drifts by tens of percent within a minute; the two sides of one repetition see about
 the same machine); the median over the repetitions is the figure. The shares against the best simulation loop
 of all repetitions are printed too. ``--against US`` also prints the shares against a simulation
@@ -153,21 +158,26 @@ def record_once(info, batches, kind: str, d: Path, tag: str) -> dict:
     return {"wall": wall, "cpu": cpu, "sizes": sizes}
 
 
-def measure(sc, revs: int, repeats: int, d: Path) -> tuple[list, list, int]:
-    """([{kind: recorders on the recorded batches, "empty " + kind: without samples}], [{kind: run in the
-    simulation}], samples) per repetition, every case once in each, interleaved."""
+def measure(sc, revs: int, repeats: int, d: Path) -> tuple[list, list, int, int]:
+    """([{kind: recorders on the recorded batches, "short " + kind: on the first fifth of them, "empty " + kind:
+    without samples}], [{kind: run in the simulation}], samples, samples of the short run) per repetition, every
+    case once in each, interleaved."""
     T = 2 * math.pi / sc.turbine.Omega
     keep = Keep()
     simulate_scenario(sc, duration=revs * T, progress=False, sinks=(keep,))
     n = sum(len(b) for b in keep.batches)
+    short = max(1, len(keep.batches) // 5)
+    n_short = sum(len(b) for b in keep.batches[:short])
     rec, loops = [], []
     for rep in range(repeats):  # each repetition: the simulation alone, the recorders, the runs with them
         loop = {"none": run_once(sc, revs * T, "none", d, f"none_{rep}")}
         rec.append({**{k: record_once(keep.info, keep.batches, k, d, f"r{k}_{rep}") for k in KINDS[1:]},
+                    **{"short " + k: record_once(keep.info, keep.batches[:short], k, d, f"s{k}_{rep}")
+                       for k in KINDS[1:]},
                     **{"empty " + k: record_once(keep.info, [], k, d, f"e{k}_{rep}") for k in KINDS[1:]}})
         loop.update({kind: run_once(sc, revs * T, kind, d, f"{kind}_{rep}") for kind in KINDS[1:]})
         loops.append(loop)
-    return rec, loops, n
+    return rec, loops, n, n_short
 
 
 def profile(sc, duration: float, kind: str, d: Path) -> None:
@@ -192,56 +202,62 @@ def run_info_time(sc, repeats: int) -> float:
     return min(ts)
 
 
-def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: float,
+def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev: int, t_info: float,
            against: float | None = None) -> bool:
     med = statistics.median
     assert all(r["none"]["n"] == n for r in loops)
     sim = min(r["none"]["loop"] for r in loops) / n
-    print(f"{sc.name} at {360 / per_rev:g} deg output ({per_rev} samples/rev): {revs} revolutions, {n} samples; "
-          f"{len(rec)} repetitions, every case once in each (medians [min, max] over the repetitions)")
+    print(f"{sc.name} at {360 / per_rev:g} deg output ({per_rev} samples/rev): {revs} revolutions, {n} samples "
+          f"(short run: {n_short}); {len(rec)} repetitions, every case once in each (medians [min, max] over the "
+          f"repetitions)")
     for key, label in (("rerun", "RerunSink"), ("mcap", "McapSink")):
         if OPTIONS[key]:
             print(f"  {label} options: " + ", ".join(f"{k}={v!r}" for k, v in OPTIONS[key].items()))
     print(f"  simulation alone: {1e6 * sim:.2f} us/sample (its revolution loop, best run: {1e3 * sim * n:.1f} ms)")
-    print("  the recorders on the samples of a run:")
-    print(f"  {'':<10} {'per sample, wall':>33} {'CPU':>9}  {'per run (wall, CPU)':>21}  {'over the run':>12}  file")
-    per, cpu, setup, setup_cpu, per_rep = {}, {}, {}, {}, {}
+    print("  the recorders on the samples of a run, cost = per run + per sample x samples:")
+    print(f"  {'':<10} {'per sample, wall':>33} {'CPU':>9}  {'per run (wall, CPU)':>21} {'empty run':>10}  "
+          f"{'over the run':>12}  file")
+    per_rep = {}
+    both = both_run = None
     for kind in KINDS[1:]:
-        pw = [(r[kind]["wall"] - r["empty " + kind]["wall"]) / n for r in rec]
-        pc = [(r[kind]["cpu"] - r["empty " + kind]["cpu"]) / n for r in rec]
+        dn = n - n_short
+        pw = [(r[kind]["wall"] - r["short " + kind]["wall"]) / dn for r in rec]
+        pc = [(r[kind]["cpu"] - r["short " + kind]["cpu"]) / dn for r in rec]
         per_rep[kind] = [max(w, c) for w, c in zip(pw, pc)]  # per sample, the larger of wall and CPU
-        su = [r["empty " + kind]["wall"] for r in rec]
-        per[kind], cpu[kind], setup[kind] = med(pw), med(pc), med(su)
-        setup_cpu[kind] = med(r["empty " + kind]["cpu"] for r in rec)
-        cost = max(per[kind], cpu[kind])
-        over = (n * cost + max(setup[kind], setup_cpu[kind])) / (n * sim)
+        aw = [r["short " + kind]["wall"] - w * n_short for r, w in zip(rec, pw)]  # per run: the intercept
+        ac = [r["short " + kind]["cpu"] - c * n_short for r, c in zip(rec, pc)]
+        empty = med(max(r["empty " + kind]["wall"], r["empty " + kind]["cpu"]) for r in rec)
+        cost, run = med(per_rep[kind]), med(max(w, c) for w, c in zip(aw, ac))
+        over = med(max(r[kind]["wall"], r[kind]["cpu"]) / lp["none"]["loop"] for r, lp in zip(rec, loops))
         size = ", ".join(f"{ext} {b / n:.0f} B" for ext, b in rec[0][kind]["sizes"].items())
-        print(f"  {LABEL[kind]:<10} {1e6 * per[kind]:5.2f} us [{1e6 * min(pw):4.2f}, {1e6 * max(pw):4.2f}] "
-              f"{100 * per[kind] / sim:5.1f} %  {1e6 * cpu[kind]:5.2f} us  {1e3 * setup[kind]:5.1f} ms "
-              f"[{1e3 * min(su):4.1f}, {1e3 * max(su):4.1f}] {1e3 * setup_cpu[kind]:4.1f} ms  "
+        print(f"  {LABEL[kind]:<10} {1e6 * med(pw):5.2f} us [{1e6 * min(pw):4.2f}, {1e6 * max(pw):4.2f}] "
+              f"{100 * med(pw) / sim:5.1f} %  {1e6 * med(pc):5.2f} us  {1e3 * med(aw):5.1f} ms "
+              f"[{1e3 * min(aw):4.1f}, {1e3 * max(aw):4.1f}] {1e3 * med(ac):4.1f} ms {1e3 * empty:7.1f} ms  "
               f"{100 * over:10.1f} %  {size}/sample")
-    both = max(per["both"], cpu["both"])
-    both_setup = max(setup["both"], setup_cpu["both"])
-    over = (n * both + both_setup) / (n * sim)
+        if kind == "both":
+            both, both_run, both_over = cost, run, over
     # the share in each repetition: the recorders' cost against the simulation loop of the same repetition, run
     # just before them (a shared machine's speed drifts by tens of percent within a minute; the two sides of one
     # repetition see about the same machine)
     shares = {kind: [c * n / lp["none"]["loop"] for c, lp in zip(per_rep[kind], loops)] for kind in KINDS[1:]}
-    print(f"  share of the simulation loop of the same repetition (the larger of wall and CPU), median [min, max]: "
-          + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
-                      for k, v in shares.items()))
+    print(f"  per sample, share of the simulation loop of the same repetition (the larger of wall and CPU), median "
+          f"[min, max]: " + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
+                                      for k, v in shares.items()))
     share = med(shares["both"])
     ok = share <= TARGET
+    left = TARGET * sim - both  # the per-sample budget the per-run costs can be paid from
+    whole = (f"a whole run, per-run costs included, stays within it from {both_run / left:.0f} samples "
+             f"({both_run / left / per_rev:.0f} revolutions) on" if left > 0 else "no run length brings a whole run "
+             "within it")
     print(f"  target, all sinks together <= {100 * TARGET:.0f} % of the simulation time: per sample "
           f"{'MET' if ok else 'NOT MET'}: {100 * share:.1f} % (the median share above; against the best simulation "
           f"loop, {100 * both / sim:.1f} %: {1e6 * both:.2f} us against {1e6 * TARGET * sim:.2f} us); over the "
-          f"{revs}-revolution run, per-run costs included: {100 * over:.1f} % "
-          f"({'met' if over <= TARGET else 'not met'})")
+          f"{revs}-revolution run, per-run costs included: {100 * both_over:.1f} %; {whole}")
     if against:
         t_sim = 1e-6 * against
-        over = (n * both + both_setup) / (n * t_sim)
+        over = (n * both + both_run) / (n * t_sim)
         print(f"  against a simulation of {against:g} us/sample: per sample {100 * both / t_sim:.1f} %, over the "
-              f"{revs}-revolution run {100 * over:.1f} % ({1e3 * both_setup:.1f} ms per run included)")
+              f"{revs}-revolution run {100 * over:.1f} % ({1e3 * both_run:.1f} ms per run included)")
     print(f"  (and once per run with sinks, outside them: blade_sim.sinks.run_info {1e3 * t_info:.1f} ms)")
     print("  in the run (cross-check: differences of two simulation runs, noisy on a shared machine):")
     for kind in KINDS[1:]:
@@ -254,7 +270,7 @@ def report(sc, rec: list, loops: list, n: int, revs: int, per_rev: int, t_info: 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--revs", type=int, default=20, help="revolutions per run (default 20)")
+    ap.add_argument("--revs", type=int, default=20, help="revolutions per run (default 20, at least 5)")
     ap.add_argument("--repeats", type=int, default=5, help="runs per case (default 5)")
     ap.add_argument("--profile", choices=("rerun", "mcap", "both"), help="print a cProfile of one run and exit")
     ap.add_argument("--against", type=float, metavar="US",
@@ -264,8 +280,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mcap-opt", action="append", default=[], metavar="NAME=VALUE",
                     help="a McapSink keyword argument, e.g. scene_per_rev=36 (repeatable)")
     a = ap.parse_args(argv)
-    if a.revs < 1 or a.repeats < 1:
-        ap.error("--revs and --repeats must be >= 1")
+    if a.revs < 5 or a.repeats < 1:
+        ap.error("--revs must be >= 5 (the short run is a fifth of it) and --repeats >= 1")
     for key, opts in (("rerun", a.rerun_opt), ("mcap", a.mcap_opt)):
         for o in opts:
             name, _, val = o.partition("=")
@@ -284,8 +300,8 @@ def main(argv=None) -> int:
         if a.profile:
             profile(sc, a.revs * T, a.profile, d)
             return 0
-        rec, loops, n = measure(sc, a.revs, a.repeats, d)
-    report(sc, rec, loops, n, a.revs, per_rev, run_info_time(sc, 3), a.against)
+        rec, loops, n, n_short = measure(sc, a.revs, a.repeats, d)
+    report(sc, rec, loops, n, n_short, a.revs, per_rev, run_info_time(sc, 3), a.against)
     return 0
 
 

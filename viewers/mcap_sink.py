@@ -51,11 +51,15 @@ their default rates (about 0.2 us), compression (about 0.3 us) and writing the f
 How the cost is kept low (per ``buffer_seconds`` of samples, not per sample): ``write`` queues its batch (a
 revolution, 360 samples, from simulate_scenario) until the queue spans ``buffer_seconds`` of simulated time (4 s
 by default: every third revolution at 40 rpm) or its first batch waited ``flush_wall`` s of wall time (0.5 s);
-then the messages of all the complete groups of the queue are made at once; with numba (a dependency of blade_sim; without it the numpy
-versions run, taking about 1.7 times as long, and give the same sample messages) one compiled call makes the
-base64 text of all the sample messages (``_encode_samples``: a table of the 4096 character pairs of 12 bits,
-int64 arithmetic, loops over views from index 0, about 3-4 GB/s: 0.1 us a sample), one the scenes (``_render_scene``: the deflected axis
-and its text) and one the plot messages (``_render_rows``) as whole MCAP message records; the file is written by
+then the messages of all the complete groups of the queue are made at once. With numba (a dependency of
+blade_sim; without it the numpy versions run, taking about 1.7 times as long, and give the same sample messages)
+one compiled call renders the scenes (``_render_scene``: the deflected axis and its text), one the plot messages
+(``_render_rows``), both as whole MCAP message records, and one (``_encode_block``) makes the records of every
+group: its four sample messages (record head and JSON text, the arrays' base64 by a table of the 4096 character
+pairs of 12 bits, int64 arithmetic, loops over views from index 0, about 3-4 GB/s: 0.1 us a sample) followed by
+the group's display records, with their message index entries; each group's block goes into its chunk with one
+call, and a chunk's message index records are packed by one more compiled call (``_index_records``), so that the
+Python left is a few calls per chunk, not per message. The file is written by
 the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
 them, less its Python per message), the chunks compressed by zstd at level -20 (``zstd_level``): zstd's negative
 levels do not entropy-code literals and search less the lower they go; on these chunks (about 450 B a sample, three
@@ -701,8 +705,9 @@ class _McapWriter:
     (schemas, channels, statistics, chunk indexes, metadata indexes), the summary offsets and the footer with the
     summary CRC. The rarely written records are serialised by ``mcap.records``; the hot path is done here, because
     mcap-python's ``Writer.add_message`` costs about 3-7 us of Python per message and its chunks are compressed at
-    zstd level 3 and CRC-checked: a message is appended to the chunk buffer with one ``struct.pack``, the message
-    indexes are packed with ``struct``, the chunk is compressed with a reused compressor (zstd at ``zstd_level``,
+    zstd level 3 and CRC-checked: a message is appended to the chunk buffer with one ``struct.pack`` (``add``),
+    or many records of any channels at once with their index entries (``add_block``), the message index records
+    are packed by ``_index_records``, the chunk is compressed with a reused compressor (zstd at ``zstd_level``,
     lz4 frames) and written with its indexes in one ``write``, then the file is flushed.
 
     Integrity: a zstd chunk carries zstd's own content checksum (XXH64 of the records, checked by every zstd
