@@ -739,9 +739,12 @@ class _McapWriter:
         self.message_counts = {}
         self.n_messages = 0
         self.t_start, self.t_end = None, 0
-        self.buf = bytearray()  # the chunk in progress: its records
+        # the chunk in progress: its records are the buffers of parts, then buf (where small records collect),
+        # size bytes in all; a block of records made elsewhere stays where it was made until the chunk is
+        # written (not copied into buf: a chunk that is one block is compressed from it directly)
+        self.parts, self.buf, self.size = [], bytearray(), 0
         self.index = {}  # its message index of add / add_records: channel id -> [log_time, offset, ...]
-        self.blocks = []  # and of add_block: (entries (E, 3), the block's offset in buf)
+        self.blocks = []  # and of add_block: (entries (E, 3), the block's offset in the chunk)
 
     # --- before the first chunk ---
     def _write(self, data) -> None:
@@ -766,7 +769,7 @@ class _McapWriter:
 
         sid = len(self.schemas) + 1
         self.schemas[sid] = sch = Schema(id=sid, data=data, encoding=encoding, name=name)
-        self.buf += _rec(sch)  # into the chunk that holds the first message
+        self._small(_rec(sch))  # into the chunk that holds the first message
         return sid
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int, metadata: dict) -> int:
@@ -775,40 +778,51 @@ class _McapWriter:
         cid = len(self.channels) + 1
         self.channels[cid] = ch = Channel(id=cid, topic=topic, message_encoding=message_encoding,
                                           metadata=metadata, schema_id=schema_id)
-        self.buf += _rec(ch)
+        self._small(_rec(ch))
         return cid
 
     # --- the hot path ---
+    def _small(self, data) -> None:
+        """Append bytes to the chunk in progress (copied into buf)."""
+        self.buf += data
+        self.size += len(data)
+
+    def _large(self, block) -> None:
+        """Append a buffer to the chunk in progress without copying it (it must not change until written)."""
+        if self.buf:
+            self.parts.append(self.buf)
+            self.buf = bytearray()
+        self.parts.append(block)
+        self.size += memoryview(block).nbytes
+
     def add(self, cid: int, log_time: int, data: bytes) -> None:
         """Append a message (log_time = publish_time, sequence 0) to the chunk in progress."""
-        buf = self.buf
         lst = self.index.get(cid)
         if lst is None:
             self.index[cid] = lst = []
-        lst += (log_time, len(buf))
-        buf += _MSG.pack(0x05, _MSG_FIELDS + len(data), cid, 0, log_time, log_time)
-        buf += data
-        if len(buf) > self.chunk_bytes:
+        lst += (log_time, self.size)
+        self._small(_MSG.pack(0x05, _MSG_FIELDS + len(data), cid, 0, log_time, log_time))
+        self._small(data)
+        if self.size > self.chunk_bytes:
             self.flush()
 
     def add_records(self, cid: int, log_times: list, block, rec_len: int) -> None:
         """Append message records of one channel, all rec_len bytes long, made elsewhere (``_Template``)."""
-        buf = self.buf
         lst = self.index.get(cid)
         if lst is None:
             self.index[cid] = lst = []
-        off = len(buf)
+        off = self.size
         lst += itertools.chain.from_iterable(zip(log_times, range(off, off + rec_len * len(log_times), rec_len)))
-        buf += block
-        if len(buf) > self.chunk_bytes:
+        self._large(block)
+        if self.size > self.chunk_bytes:
             self.flush()
 
     def add_block(self, block, ent) -> None:
         """Append message records made elsewhere (``_encode_block``: any channels) to the chunk in progress;
         ent (E, 3) int64: their channel id, log time and offset from the block's start."""
-        self.blocks.append((ent, len(self.buf)))
-        self.buf += block
-        if len(self.buf) > self.chunk_bytes:
+        self.blocks.append((ent, self.size))
+        self._large(block)
+        if self.size > self.chunk_bytes:
             self.flush()
 
     def _entries(self) -> np.ndarray:
@@ -834,8 +848,10 @@ class _McapWriter:
                 ent = self.blocks[0][0]  # one block from the chunk's start: its entries as they are
             else:
                 ent = self._entries()
-            data = self.buf
-            self.buf, self.index, self.blocks = bytearray(), {}, []
+            parts = self.parts + [self.buf] if self.buf else self.parts
+            data = parts[0] if len(parts) == 1 else b"".join(parts)
+            size = self.size
+            self.parts, self.buf, self.size, self.index, self.blocks = [], bytearray(), 0, {}, []
             E = len(ent)
             idx = np.empty(31 * E, dtype=np.uint8)  # at most E channels: 15 bytes each and 16 an entry
             chans = np.empty((E, 3), dtype=np.int64)
@@ -850,17 +866,18 @@ class _McapWriter:
                 counts[cid] = counts.get(cid, 0) + n
             self.n_messages += E
             comp = data if self._compress is None else self._compress(data)
+            clen = memoryview(comp).nbytes
             crc = 0 if self.compression == "zstd" else zlib.crc32(data)
             cs = self._cs
-            head = _CHUNK.pack(0x06, 8 + 8 + 8 + 4 + len(cs) + 8 + len(comp), lo, hi, len(data), crc) + cs + \
-                struct.pack("<Q", len(comp))
+            head = _CHUNK.pack(0x06, 8 + 8 + 8 + 4 + len(cs) + 8 + clen, lo, hi, size, crc) + cs + \
+                struct.pack("<Q", clen)
             start = self.pos
-            chunk_len = len(head) + len(comp)
+            chunk_len = len(head) + clen
             at = start + chunk_len
             # message_start/end_time, chunk_start_offset, chunk_length, message_index_offsets, message_index_length,
             # compressed_size, uncompressed_size: the fields of its ChunkIndex record (written by finish)
             self.chunk_indexes.append((lo, hi, start, chunk_len, {cid: at + o for cid, _, o in chans}, idx_len,
-                                       len(comp), len(data)))
+                                       clen, size))
             self._writev([head, comp, idx[:idx_len].data])
         self.f.flush()
 
