@@ -5,7 +5,7 @@ sample for each sink and as a share of the simulation time; target: at most 20 %
 sinks together.
 
 The default scenario (scenarios/mod0_rated.toml, 360 samples a revolution) is run by ``simulate_scenario`` for
-``--revs`` revolutions (default 20). The JIT kernels, the recorders' imports and first calls are warmed up first.
+``--revs`` revolutions (default 100: the difference between the full and the short run is then 28800 samples, so that the scatter of a run's fixed costs, several ms on a shared machine, is a few hundredths of a microsecond a sample). The JIT kernels, the recorders' imports and first calls are warmed up first.
 Two measurements, each repeated ``--repeats`` times (default 5; use 7 or more on a shared machine), the cases
 interleaved (each repetition runs every case once):
 
@@ -42,7 +42,7 @@ the same machine); the median over the repetitions is the figure. The shares aga
 of all repetitions are printed too. ``--against US`` also prints the shares against a simulation
 of US microseconds a sample (e.g. a faster simulator's). The file sizes per sample are printed too.
 
-Run: python benchmarks/bench_logging.py [--revs 20] [--repeats 5] [--against US] [--profile rerun|mcap|both]
+Run: python benchmarks/bench_logging.py [--revs 100] [--repeats 5] [--against US] [--profile rerun|mcap|both]
                                         [--rerun-opt NAME=VALUE ...] [--mcap-opt NAME=VALUE ...]
 (``--profile`` prints the cProfile of one ``--revs`` run with that recorder, sorted by internal time, and exits;
 ``--rerun-opt strip_every=1``, ``--mcap-opt scene_per_rev=36`` etc. measure other settings than the defaults.)
@@ -270,7 +270,7 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--revs", type=int, default=20, help="revolutions per run (default 20, at least 5)")
+    ap.add_argument("--revs", type=int, default=100, help="revolutions per run (default 100, at least 5)")
     ap.add_argument("--repeats", type=int, default=5, help="runs per case (default 5)")
     ap.add_argument("--profile", choices=("rerun", "mcap", "both"), help="print a cProfile of one run and exit")
     ap.add_argument("--against", type=float, metavar="US",

@@ -44,15 +44,17 @@ infinities, signed zeros, subnormals included) reads back bit-identically; in Py
 (``viewers.mcap_reader.decode_f8``). Why: written as decimal JSON text (format 1: %.17g of every float, 0.1 s
 messages, mcap-python's Writer) a sample cost 20-25 us, more than the simulation's own step (13-20 us per 1 deg
 sample on the machine measured): the text formatting, then zstd over twice the bytes, then about 5 us of Python per
-MCAP message. Format 2 costs about 1 us a sample (0.8-1.2 us on a shared 2-core machine), the display channels at
-their default rates (about 0.2 us), compression (about 0.3 us) and writing the file (about 0.1 us) included
+MCAP message. Format 2 costs 0.6-1.1 us a sample (0.63-0.68 us in a quiet phase of a shared 2-core machine, up to
+about 1.1 us in its slow phases, where this byte-bound work slows down more than the simulation): the sample
+messages' encoding (about 0.1 us), the display channels at their default rates (about 0.1 us each), compression
+(0.06-0.12 us) and writing the file (0.13-0.15 us: the copy into the page cache) included
 (``benchmarks/bench_logging.py`` prints the figures).
 
 How the cost is kept low (per ``buffer_seconds`` of samples, not per sample): ``write`` queues its batch (a
 revolution, 360 samples, from simulate_scenario) until the queue spans ``buffer_seconds`` of simulated time (4 s
 by default: every third revolution at 40 rpm) or its first batch waited ``flush_wall`` s of wall time (0.5 s);
 then the messages of all the complete groups of the queue are made at once. With numba (a dependency of
-blade_sim; without it the numpy versions run, taking about 1.7 times as long, and give the same sample messages)
+blade_sim; without it the numpy versions run, taking about twice as long, and give the same sample messages)
 one compiled call renders the scenes (``_render_scene``: the deflected axis and its text), one the plot messages
 (``_render_rows``), both as whole MCAP message records, and one (``_encode_block``) makes the records of every
 group: its four sample messages (record head and JSON text, the arrays' base64 by a table of the 4096 character

@@ -56,10 +56,14 @@ buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never l
 the strips in Python). At one ``send_columns`` per entity and revolution, with rerun's conversions, the sink cost
 about 6-9 us a sample; so, with 7 scalar entities and strips of 41 points every 8th sample, about 1.1-1.2 us
 (CPU: rerun encodes and writes its chunks on its own threads); with 4 scalar entities about 0.8-1.0 us, three
-quarters of it the scalar rows; as now (2 entities, strips of 11 points) 0.85-1.0 us of CPU in the median of a
-benchmark, 10-12 % of the simulation (``benchmarks/bench_logging.py``), plus about 8 ms per run, most of it rerun's
+quarters of it the scalar rows; with 2 entities and strips of 11 points 0.85-1.0 us; as now (one entity, its
+columns handed over as arrow arrays) 0.5-0.9 us of CPU a sample in the medians of a benchmark (0.49 us in the
+fastest phase of the machine; rerun-sdk itself takes about 0.25-0.3 us a row of 7 scalars and 0.5 us a pair of
+strip rows, the rest is this sink's Python), 5-10 % of the simulation (``benchmarks/bench_logging.py``), plus
+about 10-12 ms per run, most of it rerun's
 own (the recording
-stream and its file sink, about 1 ms; the default blueprint, which rerun logs into a store of its own, 2-3 ms;
+stream and its file sink, about 1 ms; the default blueprint, which rerun logs into a store of its own and sends
+with ``set_sinks``, 7-8 ms in all;
 the 11 static entities, about 1.3 ms; closing the file, 1-2 ms). A process killed outright (SIGKILL) loses the
 buffered samples, at most ``flush_seconds`` of simulated time or ``flush_wall`` of wall time, on top of what rerun
 itself had not written yet (the .rrd then has no footer either way; the crash-safe recording is the MCAP one).
