@@ -369,6 +369,21 @@ def _put_u64(out, pos, x) -> None:
         out[pos + i] = (x >> (8 * i)) & 255
 
 
+def _copy_records(recs, rows, times, f, b, cid, out, pos, g0, ent, e):
+    """Copy the records recs[f], recs[f + 1], ... whose rows are below b to out[pos:], with their index entries
+    (cid, times[f], offset from g0) at ent[e:]; returns the next f, pos and e (``_encode_block``)."""
+    L = recs.shape[1]
+    while f < recs.shape[0] and rows[f] < b:
+        out[pos:pos + L] = recs[f]
+        ent[e, 0] = cid
+        ent[e, 1] = times[f]
+        ent[e, 2] = pos - g0
+        e += 1
+        pos += L
+        f += 1
+    return f, pos, e
+
+
 def _encode_block(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits, lit_off, tbl, pairs, cids, tg,
                   srec, srows, stimes, prec, prows, ptimes, out, gend, ent, eend) -> None:
     """The message records of every group bounds[g]:bounds[g + 1], group after group, into out: its four sample
@@ -387,8 +402,6 @@ def _encode_block(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits
     e = 0
     fs = 0
     fp = 0
-    Fs, Ls = srec.shape
-    Fp, Lp = prec.shape
     for g in range(bounds.shape[0] - 1):
         a = bounds[g]
         b = bounds[g + 1]
@@ -430,22 +443,8 @@ def _encode_block(rows, st, inp, ns8, ni8, bounds, const, kind, arg, start, lits
             ent[e, 1] = tg[g]
             ent[e, 2] = r0 - g0
             e += 1
-        while fs < Fs and srows[fs] < b:
-            out[pos:pos + Ls] = srec[fs]
-            ent[e, 0] = cids[4]
-            ent[e, 1] = stimes[fs]
-            ent[e, 2] = pos - g0
-            e += 1
-            pos += Ls
-            fs += 1
-        while fp < Fp and prows[fp] < b:
-            out[pos:pos + Lp] = prec[fp]
-            ent[e, 0] = cids[5]
-            ent[e, 1] = ptimes[fp]
-            ent[e, 2] = pos - g0
-            e += 1
-            pos += Lp
-            fp += 1
+        fs, pos, e = _copy_records(srec, srows, stimes, fs, b, cids[4], out, pos, g0, ent, e)
+        fp, pos, e = _copy_records(prec, prows, ptimes, fp, b, cids[5], out, pos, g0, ent, e)
         gend[g] = pos
         eend[g] = e
 
@@ -573,7 +572,7 @@ try:  # compiled where numba is present (as blade_sim's kernels); else the numpy
     _put_u64_jit = numba.njit(cache=True, inline="always")(_put_u64)
     _encode_block_jit = numba.njit(cache=True)(
         with_globals(_encode_block, _b64_into=numba.njit(cache=True, inline="always")(_b64_into),
-                     _put_u64=_put_u64_jit))
+                     _put_u64=_put_u64_jit, _copy_records=numba.njit(cache=True, inline="always")(_copy_records)))
     _index_records_jit = numba.njit(cache=True)(with_globals(_index_records, _put_u64=_put_u64_jit))
     _sectors_jit = numba.njit(cache=True)(_sectors)
     _put_time_jit = numba.njit(cache=True, inline="always")(_put_time)
