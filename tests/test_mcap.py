@@ -700,3 +700,63 @@ def test_message_index_records_follow_the_spec():
         for c, v in sorted(ref.items()):
             starts.append(starts[-1] + 15 + 16 * len(v))
         assert chans[:C].tolist() == [[c, len(v), s] for (c, v), s in zip(sorted(ref.items()), starts)]
+
+
+def _check_message_indexes(path) -> int:
+    """Every chunk's message index records, read with mcap's stream reader, against the chunk's records: each
+    entry points at a message record of its channel and log time, and every message of the chunk has one entry.
+    Returns the number of messages."""
+    import zstandard
+    from mcap.records import MessageIndex
+
+    chunk, seen, total = None, {}, 0
+
+    def done():
+        if chunk is not None:
+            msgs = [r for r in breakup_chunk(chunk) if isinstance(r, Message)]
+            assert sorted(seen.items()) == sorted(Counter(m.channel_id for m in msgs).items())
+
+    with open(path, "rb") as f:
+        for rec in StreamReader(f, skip_magic=False, emit_chunks=True).records:
+            if isinstance(rec, Chunk):
+                done()
+                chunk, seen = rec, {}
+                assert rec.compression in ("zstd", "")
+                data = zstandard.ZstdDecompressor().decompress(rec.data) if rec.compression else rec.data
+            elif isinstance(rec, MessageIndex):
+                for log_time, off in rec.records:
+                    op, length, cid, seq, lt = struct.unpack_from("<BQHIQ", data, off)
+                    assert (op, cid, lt) == (0x05, rec.channel_id, log_time)
+                    assert off + 9 + length <= len(data)
+                seen[rec.channel_id] = len(rec.records)
+                total += len(rec.records)
+    done()
+    return total
+
+
+@pytest.mark.parametrize("mode", ["alternating", "small chunks"])
+def test_message_indexes_point_at_their_messages(recording, tmp_path, mode):
+    """The message indexes of chunks made by both paths in turn (numba blocks and messages added one by one, mixed
+    in one chunk: batch_seconds < chunk_seconds, every write processed at once) and of chunks cut by a small byte
+    limit: every entry points at its message, every message is indexed, and the file reads back."""
+    _, mem, _ = recording
+    path = tmp_path / "m.mcap"
+    if mode == "alternating":
+        sink = McapSink(path, chunk_seconds=1.0, batch_seconds=0.25, buffer_seconds=0.0)
+    else:
+        sink = McapSink(path, chunk_bytes=4096)
+    sink.open(mem.info)
+    parts = [tuple(getattr(b, f) for f in FIELDS) for b in mem.batches]
+    whole = [np.concatenate(c) for c in zip(*parts)]
+    from blade_sim.sinks import SampleBatch
+
+    for k, a in enumerate(range(0, len(whole[0]), 100)):  # 100-sample batches, the path switched at each
+        sink._jit = mode != "alternating" or k % 2 == 0
+        sink.write(SampleBatch(*(x[a:a + 100] for x in whole)))
+    sink.close()
+    n = _check_message_indexes(path)
+    with open(path, "rb") as f:
+        assert n == make_reader(f).get_summary().statistics.message_count == sum(sink.n_messages.values())
+    rec = read_recording(path)
+    assert rec.complete
+    assert_same(rec.batch, _concat(mem.batches))
