@@ -217,7 +217,7 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
     print("  the recorders on the samples of a run, cost = per run + per sample x samples:")
     print(f"  {'':<10} {'per sample, wall':>33} {'CPU':>9}  {'per run (wall, CPU)':>21} {'empty run':>10}  "
           f"{'over the run':>12}  file")
-    per_rep = {}
+    per_rep, best = {}, {}
     both = both_run = None
     for kind in KINDS[1:]:
         dn = n - n_short
@@ -234,6 +234,10 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
               f"{100 * med(pw) / sim:5.1f} %  {1e6 * med(pc):5.2f} us  {1e3 * med(aw):5.1f} ms "
               f"[{1e3 * min(aw):4.1f}, {1e3 * max(aw):4.1f}] {1e3 * med(ac):4.1f} ms {1e3 * empty:7.1f} ms  "
               f"{100 * over:10.1f} %  {size}/sample")
+        # best of the repetitions (as timeit: the cost of the code with the least interference): the least full
+        # run against the least short run, each the larger of its wall and CPU time, and the best simulation loop
+        best[kind] = (min(max(r[kind]["wall"], r[kind]["cpu"]) for r in rec)
+                      - min(max(r["short " + kind]["wall"], r["short " + kind]["cpu"]) for r in rec)) / dn
         if kind == "both":
             both, both_run, both_over = cost, run, over
     # the share in each repetition: the recorders' cost against the simulation loop of the same repetition, run
@@ -243,16 +247,20 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
     print(f"  per sample, share of the simulation loop of the same repetition (the larger of wall and CPU), median "
           f"[min, max]: " + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
                                       for k, v in shares.items()))
-    share = med(shares["both"])
+    print("  per sample, best of the repetitions (the least full run less the least short run, against the best "
+          "simulation loop): " + "; ".join(f"{LABEL[k]} {1e6 * v:.2f} us = {100 * v / sim:.1f} %"
+                                           for k, v in best.items()))
+    share, share_best = med(shares["both"]), best["both"] / sim
     ok = share <= TARGET
     left = TARGET * sim - both  # the per-sample budget the per-run costs can be paid from
     whole = (f"a whole run, per-run costs included, stays within it from {both_run / left:.0f} samples "
              f"({both_run / left / per_rev:.0f} revolutions) on" if left > 0 else "no run length brings a whole run "
              "within it")
     print(f"  target, all sinks together <= {100 * TARGET:.0f} % of the simulation time: per sample "
-          f"{'MET' if ok else 'NOT MET'}: {100 * share:.1f} % (the median share above; against the best simulation "
-          f"loop, {100 * both / sim:.1f} %: {1e6 * both:.2f} us against {1e6 * TARGET * sim:.2f} us); over the "
-          f"{revs}-revolution run, per-run costs included: {100 * both_over:.1f} %; {whole}")
+          f"{'MET' if ok else 'NOT MET'}: {100 * share:.1f} % (the median share above; best of the repetitions "
+          f"{100 * share_best:.1f} %, {'met' if share_best <= TARGET else 'not met'}; the median cost against the "
+          f"best simulation loop, {100 * both / sim:.1f} %: {1e6 * both:.2f} us against {1e6 * TARGET * sim:.2f} "
+          f"us); over the {revs}-revolution run, per-run costs included: {100 * both_over:.1f} %; {whole}")
     if against:
         t_sim = 1e-6 * against
         over = (n * both + both_run) / (n * t_sim)
