@@ -228,7 +228,7 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     for e in SCALAR_ENTITIES:
         assert ents[e]["rows"] == keep.n, e
     # a flush every 1 s of simulated time: sent as the run goes, in several chunks
-    sink = RerunSink(tmp_path / "often.rrd", flush_seconds=1.0, flush_wall=1e9)
+    sink = RerunSink(tmp_path / "often.rrd", flush_seconds=1.0, flush_wall=1e9, strip_every=7)  # 7: not a divisor of 360
     sink.open(keep.info)
     sent = []
     for b in keep.batches:
@@ -240,6 +240,9 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     assert ents["signals"]["rows"] == keep.n and len(ents["signals"]["chunks"]) >= 2
     np.testing.assert_array_equal(column(ents["signals"], "Scalars:scalars").reshape(-1, 7)[:, 0],
                                   keep.joined().outputs[:, list(keep.info.output_names).index("tip_flap")])
+    # the strips at every 7th sample of the run, across batches and flushes
+    np.testing.assert_allclose(column(ents["blade/elastic_axis"], "sim_time"), keep.joined().t[::7], rtol=0,
+                               atol=1e-9)
 
 
 def test_sink_arguments_are_checked():

@@ -46,8 +46,8 @@ where a click shows them. Timelines:
 ``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
 psi_0 the first sample's azimuth of the recording).
 
-Batching (the cost of logging): ``write`` only buffers the batch (the scalar columns, and the states at the strip
-rows); the buffer is sent with one ``rr.send_columns`` per entity (3 calls: the signals, the two strips) when it holds ``flush_seconds`` of
+Batching (the cost of logging): ``write`` only keeps the batch (its arrays, not copied: a caller must not change
+them afterwards, as for ``McapSink``); the buffer is sent with one ``rr.send_columns`` per entity (3 calls: the signals, the two strips) when it holds ``flush_seconds`` of
 simulated time (default 30 s, 20 revolutions at 40 rpm, 7200 samples at 1 deg; it was 10 s: every flush costs
 about 0.2-0.3 ms, 6 calls and as many chunks, 0.1-0.2 us a sample at 10 s), when its first sample was
 buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
@@ -208,7 +208,7 @@ class RerunSink:
         self.n_strips = 0
         self.n_sent = 0
         self._psi0 = None
-        self._buf = []  # buffered pieces: (t, psi, scalars (n, 7), strip t, strip psi, strip g/h (m, 2N))
+        self._buf = []  # buffered batches: (the index of its first sample in the run, the SampleBatch)
         self._buf_rows = 0
         self._buf_t0 = None  # simulated time of the first buffered sample
         self._buf_wall = 0.0  # wall time (monotonic) when it was buffered
@@ -254,15 +254,10 @@ class RerunSink:
         n = len(batch)
         if n == 0:
             return
-        t = np.asarray(batch.t, dtype=float)
-        psi = np.asarray(batch.psi, dtype=float)
+        t = batch.t
         if self._psi0 is None:
-            self._psi0 = float(psi[0])
-        # decimated 3D strips: global sample indices k with k % strip_every == 0
-        sel = np.arange((-self.n_samples) % self.strip_every, n, self.strip_every)
-        states = np.asarray(batch.states, dtype=float)
-        self._buf.append((t, psi, np.asarray(batch.outputs, dtype=float)[:, self._cols], t[sel], psi[sel],
-                          states[sel, :2 * self._N]))
+            self._psi0 = float(batch.psi[0])
+        self._buf.append((self.n_samples, batch))  # the batch itself: its columns are taken at flush()
         if self._buf_t0 is None:
             self._buf_t0, self._buf_wall = float(t[0]), time.monotonic()
         self._buf_rows += n
@@ -277,11 +272,18 @@ class RerunSink:
             return
         buf, self._buf = self._buf, []
         self._buf_rows, self._buf_t0 = 0, None
-        if len(buf) == 1:
-            cols = buf[0]
-        else:
-            cols = tuple(np.concatenate(c) for c in zip(*buf))
-        t, psi, scal, ts, ps, qs = cols
+
+        def cat(arrays):
+            arrays = [np.asarray(x, dtype=float) for x in arrays]
+            return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+        t = cat(b.t for _, b in buf)
+        psi = cat(b.psi for _, b in buf)
+        scal = cat(np.asarray(b.outputs, dtype=float)[:, self._cols] for _, b in buf)
+        # decimated 3D strips: global sample indices k with k % strip_every == 0
+        sel = np.arange((-buf[0][0]) % self.strip_every, len(t), self.strip_every)
+        qs = cat(np.asarray(b.states, dtype=float)[:, :2 * self._N] for _, b in buf)[sel]
+        ts, ps = t[sel], psi[sel]
         for a in range(0, len(t), _MAX_ROWS):
             self._send_scalars(t[a:a + _MAX_ROWS], psi[a:a + _MAX_ROWS], scal[a:a + _MAX_ROWS])
         for a in range(0, len(ts), _MAX_ROWS):
