@@ -5,7 +5,9 @@ sample for each sink and as a share of the simulation time; target: at most 20 %
 sinks together.
 
 The default scenario (scenarios/mod0_rated.toml, 360 samples a revolution) is run by ``simulate_scenario`` for
-``--revs`` revolutions (default 100: the difference between the full and the short run is then 28800 samples, so that the scatter of a run's fixed costs, several ms on a shared machine, is a few hundredths of a microsecond a sample). The JIT kernels, the recorders' imports and first calls are warmed up first.
+``--revs`` revolutions (default 100: the full and the short run then differ by 28800 samples, so that the
+scatter of a run's fixed costs, several ms on a shared machine, is a few tenths of a microsecond a sample at
+most). The JIT kernels, the recorders' imports and first calls are warmed up first.
 Two measurements, each repeated ``--repeats`` times (default 5; use 7 or more on a shared machine), the cases
 interleaved (each repetition runs every case once):
 
@@ -18,8 +20,8 @@ interleaved (each repetition runs every case once):
    them (rerun encodes and writes its chunks on its own threads: close() waits for them); per run, a = time of
    the short run - b n_short: what a run costs whatever its length, the empty run's time (rerun's
    RecordingStream, file sink, blueprint, static entities and its closing; MCAP's header, metadata, summary and
-   footer) and what the first samples cost once (rerun spends about 2-3 ms on its first data: measured with
-   rerun-sdk alone, 7200 rows cost 4.2 ms and 72000 18.3 ms). Wall time and CPU time (``time.process_time``:
+   footer) and what the first samples cost once (with rerun-sdk alone, 7200 rows of 7 scalars cost 4.2 ms of CPU
+   and 72000 18.3 ms: about 2.5 ms of it once). Wall time and CPU time (``time.process_time``:
    every thread of the process); the target is checked on the larger of the two (rerun's threads run beside
    the caller on an idle second core and are hidden from the wall clock, not on a busy machine). Without the
    simulation in between, these differences are steady to a few hundredths of a microsecond in a quiet phase of
@@ -36,10 +38,10 @@ interleaved (each repetition runs every case once):
 
 The target is checked per repetition on the cost per sample: each repetition runs the simulation alone first,
 then the recorders, then the runs with them, and the recorders' cost of that repetition is divided by its own
-simulation loop (the
-speed of a shared machine drifts by tens of percent within a minute; the two sides of one repetition see about
-the same machine); the median over the repetitions is the figure. The shares against the best simulation loop
-of all repetitions are printed too. ``--against US`` also prints the shares against a simulation
+simulation loop (the speed of a shared machine drifts by tens of percent within a minute; the two sides of one
+repetition see about the same machine); the median over the repetitions is the figure. Printed beside it: the
+best of the repetitions (the least full run less the least short run against the best simulation loop, as
+``timeit`` takes the least time) and the median cost against the best simulation loop. ``--against US`` also prints the shares against a simulation
 of US microseconds a sample (e.g. a faster simulator's). The file sizes per sample are printed too.
 
 Run: python benchmarks/bench_logging.py [--revs 100] [--repeats 5] [--against US] [--profile rerun|mcap|both]
