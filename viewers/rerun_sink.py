@@ -42,7 +42,9 @@ entity, 1 row a sample (rerun's cost goes with the rows: every row carries its r
 alone, without the sink, took 0.29 us a sample of CPU for the 7 series as 2 entities and 0.16 us as one, per-recording
 costs included; it was 7 entities, then 4, then 2). Each time-series view shows some of the series by overriding
 ``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the hidden series in that view's legend,
-where a click shows them. Timelines:
+where a click shows them, and sizes the view's y axis by the visible series only (its time-series view takes the
+scalar range from the visible series' points, ``add_series_to_plot`` in re_view_time_series), so that the tip
+deflections [m] are not flattened by the root moments [N m] of the same entity. Timelines:
 ``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
 psi_0 the first sample's azimuth of the recording).
 
