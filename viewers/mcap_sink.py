@@ -68,7 +68,7 @@ levels do not entropy-code literals and search less the lower they go; on these 
 quarters of it base64 text) -20 compresses to 1.27 : 1 in 70 % of the time of -7 (1.36 : 1) and 18 % of the time of
 level 3 (1.84 : 1; zstd's default and mcap-python's); ``zstd_level=1`` gives 1.83 : 1 in 80 % of level 3's time
 (measured on a run's chunks; -20 ran at 2.4-3.7 GB/s here). The kernels are compiled once per installation
-(about 6 s, cached in ``viewers/__pycache__``).
+(about 8.5 s on this 2-core machine, cached in ``viewers/__pycache__``).
 
 What a Foxglove user sees: the 3D panel draws ``/blade_scene`` (the rotor turning, the blade deflected); the Plot
 panel plots the ``/plot`` fields over time (e.g. ``/plot.tip_flap``, ``/plot.root_M_out``) at ``plot_per_rev``
