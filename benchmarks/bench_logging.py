@@ -8,7 +8,7 @@ The default scenario (scenarios/mod0_rated.toml, 360 samples a revolution) is ru
 ``--revs`` revolutions (default 100: the full and the short run then differ by 28800 samples, so that the
 scatter of a run's fixed costs, several ms on a shared machine, is a few tenths of a microsecond a sample at
 most). The JIT kernels, the recorders' imports and first calls are warmed up first.
-Two measurements, each repeated ``--repeats`` times (default 5; use 7 or more on a shared machine), the cases
+Two measurements, each repeated ``--repeats`` times (default 9: the median of a shared machine scatters less), the cases
 interleaved (each repetition runs every case once):
 
 1. The recorders on their own (the figures the target is checked on): the samples of one run (a revolution per
@@ -44,7 +44,7 @@ best of the repetitions (the least full run less the least short run against the
 ``timeit`` takes the least time) and the median cost against the best simulation loop. ``--against US`` also prints the shares against a simulation
 of US microseconds a sample (e.g. a faster simulator's). The file sizes per sample are printed too.
 
-Run: python benchmarks/bench_logging.py [--revs 100] [--repeats 5] [--against US] [--profile rerun|mcap|both]
+Run: python benchmarks/bench_logging.py [--revs 100] [--repeats 9] [--against US] [--profile rerun|mcap|both]
                                         [--rerun-opt NAME=VALUE ...] [--mcap-opt NAME=VALUE ...]
 (``--profile`` prints the cProfile of one ``--revs`` run with that recorder, sorted by internal time, and exits;
 ``--rerun-opt strip_every=1``, ``--mcap-opt scene_per_rev=36`` etc. measure other settings than the defaults.)
@@ -281,7 +281,7 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--revs", type=int, default=100, help="revolutions per run (default 100, at least 5)")
-    ap.add_argument("--repeats", type=int, default=5, help="runs per case (default 5)")
+    ap.add_argument("--repeats", type=int, default=9, help="runs per case (default 9)")
     ap.add_argument("--profile", choices=("rerun", "mcap", "both"), help="print a cProfile of one run and exit")
     ap.add_argument("--against", type=float, metavar="US",
                     help="also print the shares against a simulation of US microseconds a sample")
