@@ -41,8 +41,9 @@ then the recorders, then the runs with them, and the recorders' cost of that rep
 simulation loop (the speed of a shared machine drifts by tens of percent within a minute; the two sides of one
 repetition see about the same machine); the median over the repetitions is the figure. Printed beside it: the
 best of the repetitions (the least full run less the least short run against the best simulation loop, as
-``timeit`` takes the least time) and the median cost against the best simulation loop. ``--against US`` also prints the shares against a simulation
-of US microseconds a sample (e.g. a faster simulator's). The file sizes per sample are printed too.
+``timeit`` takes the least time) and the median cost against the best simulation loop. ``--against US`` also
+prints the shares against a simulation of US microseconds a sample (e.g. a faster simulator's). The file sizes
+per sample are printed too.
 
 Run: python benchmarks/bench_logging.py [--revs 100] [--repeats 9] [--against US] [--profile rerun|mcap|both]
                                         [--rerun-opt NAME=VALUE ...] [--mcap-opt NAME=VALUE ...]

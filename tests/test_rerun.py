@@ -228,7 +228,7 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     for e in SCALAR_ENTITIES:
         assert ents[e]["rows"] == keep.n, e
     # a flush every 1 s of simulated time: sent as the run goes, in several chunks
-    sink = RerunSink(tmp_path / "often.rrd", flush_seconds=1.0, flush_wall=1e9, strip_every=7)  # 7: not a divisor of 360
+    sink = RerunSink(tmp_path / "often.rrd", flush_seconds=1.0, flush_wall=1e9, strip_every=7)  # 7 does not divide 360
     sink.open(keep.info)
     sent = []
     for b in keep.batches:

@@ -36,20 +36,21 @@ Entities:
   ``info/blade`` (TextDocument, static): the blade file's text.
 - ``/`` (ViewCoordinates.DLF, static).
 
-The scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES``
-(all 7 series at every sample; a static ``SeriesLines`` names the series with their units and colours them): one
-entity, 1 row a sample (rerun's cost goes with the rows: every row carries its row id and both timelines; rerun
-alone, without the sink, took 0.29 us a sample of CPU for the 7 series as 2 entities and 0.16 us as one, per-recording
-costs included; it was 7 entities, then 4, then 2). Each time-series view shows some of the series by overriding
-``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the hidden series in that view's legend,
-where a click shows them, and sizes the view's y axis by the visible series only (its time-series view takes the
-scalar range from the visible series' points, ``add_series_to_plot`` in re_view_time_series), so that the tip
-deflections [m] are not flattened by the root moments [N m] of the same entity. Timelines:
-``sim_time`` (a duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with
-psi_0 the first sample's azimuth of the recording).
+The scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES`` (all 7
+series at every sample; a static ``SeriesLines`` names the series with their units and colours them): one entity, 1
+row a sample (rerun's cost goes with the rows: every row carries its row id and both timelines; rerun alone, without
+the sink, took 0.29 us a sample of CPU for the series as 2 entities and 0.16 us as one in the same measurement,
+0.25-0.3 us as one in others; it was 7 entities, then 4, then 2). Each time-series view shows some of the series by
+overriding ``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the hidden series in that
+view's legend, where a click shows them, and sizes the view's y axis by the visible series only (its time-series
+view takes the scalar range from the visible series' points, ``add_series_to_plot`` in re_view_time_series), so that
+the tip deflections [m] are not flattened by the root moments [N m] of the same entity. Timelines: ``sim_time`` (a
+duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with psi_0 the first
+sample's azimuth of the recording).
 
 Batching (the cost of logging): ``write`` only keeps the batch (its arrays, not copied: a caller must not change
-them afterwards, as for ``McapSink``); the buffer is sent with one ``rr.send_columns`` per entity (3 calls: the signals, the two strips) when it holds ``flush_seconds`` of
+them afterwards, as for ``McapSink``); the buffer is sent with one ``rr.send_columns`` per entity (3 calls: the
+signals, the two strips) when it holds ``flush_seconds`` of
 simulated time (default 30 s, 20 revolutions at 40 rpm, 7200 samples at 1 deg; it was 10 s: every flush costs
 about 0.2-0.3 ms, 6 calls and as many chunks, 0.1-0.2 us a sample at 10 s), when its first sample was
 buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
@@ -350,7 +351,7 @@ class RerunSink:
     def _send_scalars(self, t, psi, scal) -> None:
         """One send_columns per scalar entity: rows t, values scal[:, k]. The columns are built directly
         (``rr.ComponentColumn`` of a ``ScalarBatch`` made from an arrow array, which rerun takes as it is: from a
-        numpy array it converts and checks the values, 0.03 us a value), not by ``Scalars.columns``."""
+        numpy array it converts the values again: 0.2 ms for 7200 rows of 7), not by ``Scalars.columns``."""
         import pyarrow as pa
 
         rr = _rr()
