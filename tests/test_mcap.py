@@ -760,3 +760,47 @@ def test_message_indexes_point_at_their_messages(recording, tmp_path, mode):
     rec = read_recording(path)
     assert rec.complete
     assert_same(rec.batch, _concat(mem.batches))
+
+
+def test_records_without_numba(recording, tmp_path):
+    """Hide numba: the sink runs on its numpy versions (message index records included) and writes, from the same
+    batches, the messages the compiled path writes (bit for bit but for the scenes' last-digit rounding, as above),
+    with valid message indexes."""
+    _, mem, _ = recording
+    np.savez(tmp_path / "batches.npz", **{f"{f}{k}": getattr(b, f) for k, b in enumerate(mem.batches) for f in FIELDS})
+    code = f"""
+import sys, pickle, numpy as np
+sys.modules['numba'] = None
+import viewers.mcap_sink as m
+from blade_sim.sinks import SampleBatch
+assert m._encode_block_jit is None and m._index_records_jit is None
+info = pickle.load(open({str(tmp_path / 'info.pkl')!r}, 'rb'))
+z = np.load({str(tmp_path / 'batches.npz')!r})
+sink = m.McapSink({str(tmp_path / 'py.mcap')!r})
+sink.open(info)
+for k in range({len(mem.batches)}):
+    sink.write(SampleBatch(*(z[f + str(k)] for f in {FIELDS!r})))
+sink.close()
+"""
+    import pickle
+
+    with open(tmp_path / "info.pkl", "wb") as f:
+        pickle.dump(mem.info, f)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                         cwd=str(Path(__file__).resolve().parents[1]))
+    assert res.returncode == 0, res.stderr
+    sink = McapSink(tmp_path / "jit.mcap")
+    sink.open(mem.info)
+    for b in mem.batches:
+        sink.write(b)
+    sink.close()
+    files = {}
+    for name in ("py", "jit"):
+        with open(tmp_path / f"{name}.mcap", "rb") as f:
+            files[name] = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages()]
+        assert _check_message_indexes(tmp_path / f"{name}.mcap") == len(files[name])
+    assert [x[:2] for x in files["py"]] == [x[:2] for x in files["jit"]]
+    for (tp, _, x), (_, _, y) in zip(files["py"], files["jit"]):
+        if tp != "/blade_scene":
+            assert x == y, tp
+    assert_same(read_recording(tmp_path / "py.mcap").batch, _concat(mem.batches), tol=0)
