@@ -836,19 +836,14 @@ class _McapWriter:
             e[:, 1:] = np.asarray(lst, dtype=np.int64).reshape(-1, 2)
             parts.append(e)
         for ent, off in self.blocks:
-            e = np.array(ent, dtype=np.int64)
-            e[:, 2] += off
-            parts.append(e)
+            parts.append(ent if off == 0 else ent + np.array([0, 0, off], dtype=np.int64))
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def flush(self) -> None:
         """Close the chunk in progress (if it holds a message) and write it with its message indexes; flush the
         file. The chunk's pieces go to the file in one ``os.writev`` (no copy of the compressed chunk)."""
         if self.index or self.blocks:
-            if not self.index and len(self.blocks) == 1 and self.blocks[0][1] == 0:
-                ent = self.blocks[0][0]  # one block from the chunk's start: its entries as they are
-            else:
-                ent = self._entries()
+            ent = self._entries()
             parts = self.parts + [self.buf] if self.buf else self.parts
             data = parts[0] if len(parts) == 1 else b"".join(parts)
             size = self.size
@@ -1210,14 +1205,10 @@ class McapSink:
         display = [("/blade_scene", *scene, [0]), ("/plot", *plot, [0])]
         for k in range(len(bounds) - 1):
             a, b = bounds[k], bounds[k + 1]
-            c = ckl[k]
-            if self._chunk_key is not None and c != self._chunk_key:
-                w.flush()  # force the chunk boundary at the time grid: closes the chunk, writes it, flushes the file
-            self._chunk_key = c
+            self._enter_group(ckl[k], i0 + b)
             lt = tnl[k]
             m = b - a
             datas = samples[k]
-            self._done = i0 + b
             for topic, data in zip(SAMPLE_TOPICS, datas):
                 add(ch[topic], lt, data)
                 self.n_messages[topic] += 1
@@ -1234,6 +1225,15 @@ class McapSink:
                     self.n_messages[topic] += f1 - f0
                     at[0] = f1
             self.n_samples += m
+
+    def _enter_group(self, chunk_key, done) -> None:
+        """Before a group's messages are added: close the chunk in progress if the group starts the next one (the
+        chunk boundary at the time grid: the chunk is written and the file flushed); the group's rows count as
+        written (self._done = done)."""
+        if self._chunk_key is not None and chunk_key != self._chunk_key:
+            self._writer.flush()
+        self._chunk_key = chunk_key
+        self._done = done
 
     def _emit_blocks(self, i0, bounds, ckl, tn, data, st, inp, bnd, const, scene, plot) -> None:
         """``_emit`` with numba: one ``_encode_block`` call makes the records of every group (its sample messages
@@ -1269,11 +1269,7 @@ class McapSink:
         sc, pc = np.searchsorted(srows, bnd).tolist(), np.searchsorted(prows, bnd).tolist()
         nm = self.n_messages
         for k in range(G):
-            c = ckl[k]
-            if self._chunk_key is not None and c != self._chunk_key:
-                w.flush()  # force the chunk boundary at the time grid: closes the chunk, writes it, flushes the file
-            self._chunk_key = c
-            self._done = i0 + bounds[k + 1]
+            self._enter_group(ckl[k], i0 + bounds[k + 1])
             w.add_block(raw[ge[k]:ge[k + 1]], ent[ee[k]:ee[k + 1]])
             for topic in SAMPLE_TOPICS:
                 nm[topic] += 1
