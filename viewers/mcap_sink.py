@@ -1177,14 +1177,11 @@ class McapSink:
         The messages of all the groups are made at once: the display messages by ``_scene_messages`` and
         ``_plot_messages``, the sample messages with them by ``_emit_blocks`` (numba), else by
         ``_sample_messages``; then they are added group by group."""
-        w, ch = self._writer, self._channels
-        add = w.add
         i0, i1 = int(bounds[0]), int(bounds[-1])
         t, psi, out, st, inp = (x[i0:i1] for x in self._pending)
         tn, ck = self._tn[i0:i1], self._ck[i0:i1]
         bounds = (np.asarray(bounds) - i0).tolist()
         ckl = ck[bounds[:-1]].tolist()
-        tnl = tn[bounds[:-1]].tolist()
 
         # a group whose rows have the same inputs (bit for bit) writes them once (1 x width)
         iv = np.ascontiguousarray(inp).view(np.uint64)
@@ -1201,6 +1198,10 @@ class McapSink:
                 and all(isinstance(m[2], np.ndarray) or len(m[0]) == 0 for m in (scene, plot))):
             self._emit_blocks(i0, bounds, ckl, tn, data, st, inp, bnd, const, scene, plot)
             return
+        # the numpy path: the %-templates' sample messages, added one by one
+        w, ch = self._writer, self._channels
+        add = w.add
+        tnl = tn[bounds[:-1]].tolist()
         samples = self._sample_messages(data, st, inp, bnd, const)
         display = [("/blade_scene", *scene, [0]), ("/plot", *plot, [0])]
         for k in range(len(bounds) - 1):
