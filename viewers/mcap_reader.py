@@ -3,25 +3,16 @@
     rec = read_recording("run.mcap")
     rec.info      # blade_sim.sinks.RunInfo rebuilt from the metadata records (scenario and blade text, geometry)
     rec.batch     # blade_sim.sinks.SampleBatch: every sample in time order (t, psi, outputs, states, inputs)
-    rec.complete  # False when the file has no summary/footer (the recording process was killed)
+    rec.complete  # False when the file has no usable summary (the recording process was killed)
     rec.n_messages  # messages per topic that were read
 
-A complete file is read with the indexed reader (``mcap.reader.make_reader``: summary, chunk indexes). A file
-without a summary (cut short) is read with ``mcap.stream_reader.StreamReader`` over its prefix of complete records:
-the framing (opcode, length) is walked first and the reader is stopped at the end of the last record that lies
-wholly in the file, so a chunk whose writing was cut off is ignored; a chunk that fails its CRC ends the read there.
+A complete file is read through its summary and chunk indexes (``mcap.reader.SeekingReader``). A file cut short
+is read linearly (``mcap.stream_reader.StreamReader``) up to the end of its last complete record, so that a run
+killed while recording is still read up to its last complete chunk; a damaged record ends the read there.
 
-The sample channels' arrays are decoded per the format: format 2 (``viewers.mcap_sink`` now) writes each array as
-the base64 of its little-endian float64 values (``decode_f8``: bit-identical; the inputs as one row when they are
-the same for all samples of a message, repeated here), format 1 as JSON arrays of numbers (%.17g); both are read.
-The display channels (``/blade_scene``, ``/plot``) are counted, not decoded.
-
-Samples are matched across the four sample channels by their time t (as written, exactly); a sample missing from
-any of them (possible only in a damaged file) is dropped.
-
-Errors are ``blade_sim.errors.InputError(path, field, rule)`` with a one-line message: no such file, an empty file,
-a file that is not MCAP (bad magic), an MCAP file that is not a blade-sim recording, a recording cut short before
-its first complete chunk (no samples).
+The sample channels are decoded per format (2: base64 float64, ``decode_f8``, bit-identical; 1: JSON numbers) and
+matched by their sample time; the display channels are counted, not decoded. Errors are one-line
+``blade_sim.errors.InputError(path, field, rule)``. The format and the reader's rules: ``docs/recordings.md``.
 """
 
 from __future__ import annotations

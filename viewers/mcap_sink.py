@@ -1,132 +1,27 @@
-"""A ``blade_sim.sinks.Sink`` that records a run to an MCAP file (mcap 1.6, JSON messages with JSON Schemas), to be
-opened in Foxglove or read back with ``viewers.mcap_reader.read_recording``.
+"""A ``blade_sim.sinks.Sink`` that records a run to an MCAP file: JSON messages with JSON Schemas, for Foxglove and
+for ``viewers.mcap_reader.read_recording``.
 
 Usage::
 
     from viewers.mcap_sink import McapSink
     simulate_scenario(sc, sinks=(McapSink("run.mcap"),))
 
-Time: every message's log_time (and publish_time) is the simulated time of its first sample in integer ns
-(``round(t * 1e9)``), so Foxglove's timeline is the simulation clock (it starts at 1970-01-01 00:00:00 UTC).
+The log is the self-contained, crash-safe record of a run: metadata records hold the scenario and blade files,
+the versions and the RunInfo, so that the model can be rebuilt from the file; four sample channels
+(``/modal_state``, ``/tip``, ``/root_loads``, ``/wind_inputs``) hold every sample bit for bit (float64 arrays as
+base64 text), two decimated channels are for display (``/blade_scene``, a foxglove.SceneUpdate of the deflected
+blade, and ``/plot``). Message log times are the simulated time in ns. Chunks span at most ``chunk_seconds`` of
+simulated time and are written as soon as they are complete, so a killed process leaves a file readable up to
+its last complete chunk.
 
-Channels (message encoding ``json``, schema encoding ``jsonschema``; every field's unit is in its schema)
-=================  =====================  ==========================================================================
-topic              schema                 fields
-=================  =====================  ==========================================================================
-``/modal_state``   blade_sim.ModalState   n (samples in the message), t [s], psi [rad] (unwrapped azimuth),
-                                          state_names (6N names), q (n x 6N: g, h, f = tip deflection / l and tip
-                                          twist, then d/dpsi)
-``/tip``           blade_sim.Tip          n, t, tip_flap [m], tip_lag [m] (positive against the rotation),
-                                          tip_torsion [rad]
-``/root_loads``    blade_sim.RootLoads    n, t, root_Fx..root_M_in (force summation, blade frame), mc_M_out,
-                                          mc_M_in, mc_Mx (moment-curvature), hub_FX..hub_MZ (hub centre, ground frame)
-``/wind_inputs``   blade_sim.WindInputs   n, t, azimuth [rad], aero_power [W], input_names, inputs (n x 9, units in
-                                          input_units)
-``/blade_scene``   foxglove.SceneUpdate   one entity ``rotor``: the deflected elastic axis, hub arm, hub, tower
-``/plot``          blade_sim.PlotSample   one sample per message (decimated): t, tip_flap, tip_lag, tip_torsion,
-                                          root_M_out, root_M_in as plain JSON numbers
-=================  =====================  ==========================================================================
+Why a writer of its own (``_McapWriter``, the records of the MCAP spec as mcap-python's ``Writer`` writes them):
+logging must cost little beside the simulation, so the messages are made per queue of batches, not per message
+(``write`` queues ``buffer_seconds`` of samples); with numba, compiled kernels render the display messages and
+encode each group's records with their message index entries in one call, so that a few Python calls remain per
+chunk; without numba the numpy versions write the same messages. ``benchmarks/bench_logging.py`` prints the cost.
 
-The first four channels hold every sample ("sample channels"); the last two are decimated copies for display.
-
-Encoding of the sample channels (format 2): every numeric array is a JSON string, the base64 (RFC 4648, standard
-alphabet, padded) of its float64 values in little-endian byte order, row-major for the two-dimensional q and
-inputs; the schema states it per field (``"contentEncoding": "base64"``, ``"contentMediaType":
-"application/octet-stream"``, ``"dtype": "<f8"``, ``"shape": ["n"]`` or ``["n", width]``), ``n`` gives the number
-of samples. The inputs are written as one row (1 x 9) when all n samples of the message have the same inputs bit
-for bit (the usual case: they change with the scenario's inputs only), else as n x 9. Every float64 (NaN payloads,
-infinities, signed zeros, subnormals included) reads back bit-identically; in Python::
-
-    np.frombuffer(base64.b64decode(msg["tip_flap"]), "<f8")              # (n,)
-    np.frombuffer(base64.b64decode(msg["q"]), "<f8").reshape(msg["n"], -1)  # (n, 6N)
-    np.frombuffer(base64.b64decode(msg["inputs"]), "<f8").reshape(-1, 9)    # (n, 9) or (1, 9): the same for all
-
-(``viewers.mcap_reader.decode_f8``). Why: written as decimal JSON text (format 1: %.17g of every float, 0.1 s
-messages, mcap-python's Writer) a sample cost 20-25 us, more than the simulation's own step (13-20 us per 1 deg
-sample on the machine measured): the text formatting, then zstd over twice the bytes, then about 5 us of Python per
-MCAP message. Format 2 costs 0.6-1.1 us a sample (0.63-0.68 us in a quiet phase of a shared 2-core machine, up to
-about 1.1 us in its slow phases, where this byte-bound work slows down more than the simulation): the sample
-messages' encoding (about 0.1 us), the display channels at their default rates (about 0.1 us each), compression
-(0.06-0.12 us) and writing the file (0.13-0.15 us: the copy into the page cache) included
-(``benchmarks/bench_logging.py`` prints the figures).
-
-How the cost is kept low (per ``buffer_seconds`` of samples, not per sample): ``write`` queues its batch (a
-revolution, 360 samples, from simulate_scenario) until the queue spans ``buffer_seconds`` of simulated time (4 s
-by default: every third revolution at 40 rpm) or its first batch waited ``flush_wall`` s of wall time (0.5 s);
-then the messages of all the complete groups of the queue are made at once. With numba (a dependency of
-blade_sim; without it the numpy versions run, taking about twice as long, and give the same sample messages)
-one compiled call renders the scenes (``_render_scene``: the deflected axis and its text), one the plot messages
-(``_render_rows``), both as whole MCAP message records, and one (``_encode_block``) makes the records of every
-group: its four sample messages (record head and JSON text, the arrays' base64 by a table of the 4096 character
-pairs of 12 bits, int64 arithmetic, loops over views from index 0, about 3-4 GB/s: 0.1 us a sample) followed by
-the group's display records, with their message index entries; each group's block goes into its chunk with one
-call, and a chunk's message index records are packed by one more compiled call (``_index_records``), so that the
-Python left is a few calls per chunk, not per message. The file is written by
-the sink's own small MCAP writer (``_McapWriter``: the records of the MCAP spec, as mcap-python's Writer writes
-them, less its Python per message), the chunks compressed by zstd at level -20 (``zstd_level``): zstd's negative
-levels do not entropy-code literals and search less the lower they go; on these chunks (about 450 B a sample, three
-quarters of it base64 text) -20 compresses to 1.27 : 1 in 70 % of the time of -7 (1.36 : 1) and 18 % of the time of
-level 3 (1.84 : 1; zstd's default and mcap-python's); ``zstd_level=1`` gives 1.83 : 1 in 80 % of level 3's time
-(measured on a run's chunks; -20 ran at 2.4-3.7 GB/s here). The kernels are compiled once per installation
-(about 8.5 s on this 2-core machine, cached in ``viewers/__pycache__``).
-
-What a Foxglove user sees: the 3D panel draws ``/blade_scene`` (the rotor turning, the blade deflected); the Plot
-panel plots the ``/plot`` fields over time (e.g. ``/plot.tip_flap``, ``/plot.root_M_out``) at ``plot_per_rev``
-points a revolution (36 by default: every 10 deg); the Raw Messages panel shows every channel, the sample channels
-with their base64 strings (Foxglove does not decode those: they are for ``read_recording`` and scripts; plain
-numbers at full rate would need a message per sample). The metadata records appear in Foxglove's metadata view.
-
-Samples per message: the samples of a run are grouped on a grid of ``batch_seconds`` of simulated time (1 s by
-default, the chunk's; message k holds the samples with k * batch_seconds <= t < (k + 1) * batch_seconds, and a
-message never straddles a chunk boundary); a message holds an array per field. The sink buffers the last, still
-open, group across ``write`` calls (and the queue, above); ``flush()`` writes the queue, ``close`` writes both.
-
-The display channels are decimated: a SceneUpdate at the first sample of every azimuth sector of 2 pi /
-``scene_per_rev`` (12 by default: every 30 deg, 8 frames per simulated second at 40 rpm; a frame of 11 points is
-about 1.6 kB of text, its description of the frame is in the channel's metadata ``frame``, not in every frame), a
-``/plot`` message at the first sample of every sector
-of 2 pi / ``plot_per_rev`` (36 by default: every 10 deg); 0 writes none. Their numbers are written as fixed-width
-decimal text, blank-padded on the left (JSON whitespace), so that every message of a channel has the same length:
-the scene's coordinates with 4 decimals (0.1 mm), sec / nsec as integers, the plot's values with 9 decimals
-(rounded: the exact values are in the sample channels). A value too large for its field (1e4 m in the scene, 1e6
-in the plot) makes the messages of that batch go through %-formatting / json.dumps instead; a scene frame with a
-non-finite point is skipped, a plot message with a non-finite value is written by json.dumps (NaN, Infinity).
-
-Scene frame: the entity's frame_id is ``world``, Z up, its origin at the tower base on the ground, X downwind,
-Y = the simulator's lateral Y. The hub centre is at (0, 0, H) (H = RunInfo.hub_height). The blade's line strips keep
-their points in blade_sim's ground frame (X down, Y lateral, Z downwind, origin at the hub centre) and place them
-with the primitive's pose: position (0, 0, H), orientation the rotation of 90 deg about Y (quaternion
-(0, sin 45, 0, cos 45)), which takes X (down) to -Z_world and Z (downwind) to +X_world. At azimuth psi the radial unit
-vector is x = cos(psi) X + sin(psi) Y, the tangential y = -sin(psi) X + cos(psi) Y; with precone bp the axis is
-e_x = cos(bp) x + sin(bp) Z and the flap direction e_z = -sin(bp) x + cos(bp) Z. The point at x0 = xbar l is
-r = e1 x + x0 e_x + s (v y + w e_z), w = l sum_i g_i flap_i(xbar), v = -l sum_i h_i lag_i(xbar) (g the first N, h the
-next N entries of q), s = ``display_scale`` (1 by default: true scale), at ``scene_points`` of the stations
-xbar (11 by default: every fourth of run_info's 41, root and tip included, ``scene_stations``; the chords of 11
-points stay within a few mm of the curve). The hub is a sphere, the tower a cylinder from the ground to the hub
-(i.e. from the hub down along +X by H).
-
-Metadata records (all values strings): ``scenario`` (name, text: the scenario file), ``blade`` (text: the blade
-file), ``versions`` (blade-sim, numpy, scipy, numba, mcap, the format version), ``run_info`` (every RunInfo field:
-strings as they are, floats as repr, tuples, dicts and the arrays xbar, flap, lag, torsion as JSON), so that a
-recording is self-contained: ``read_recording`` rebuilds the RunInfo and the model can be rebuilt from its text.
-
-Chunks: zstd (or lz4, or none) compressed, each chunk holding at most ``chunk_seconds`` of simulated time: chunk j
-holds the samples with j * chunk_seconds <= t < (j + 1) * chunk_seconds (messages are cut at these boundaries
-too); the sink closes the chunk in progress before the first message of the next one, and when the queued
-samples have passed the boundary, and writes it with its message indexes at once, then flushes the file, so that a
-chunk reaches the disk as soon as the queue holding it is written (within ``buffer_seconds`` of simulated time
-or ``flush_wall`` of wall time after its end; ``buffer_seconds=0`` writes it at the ``write`` that completes it);
-its message_start_time / message_end_time
-differ by less than chunk_seconds. ``chunk_bytes`` (64 MiB) is a byte limit on the uncompressed records, which can
-only make a chunk shorter. The schemas and channels go into the first chunk; the metadata records precede it and
-are flushed at ``open``. Integrity: zstd chunks carry zstd's content checksum (XXH64, checked by every zstd
-decoder; the chunk record's CRC field is 0, "not computed", as the MCAP spec allows), lz4 and uncompressed chunks
-the CRC32 of their records; a damaged chunk ends ``read_recording``'s read of a file without summary.
-
-Interruptions: ``close()`` (which simulate_scenario calls also after Ctrl-C) writes the queue, the open group, the
-summary and the footer. A process killed outright leaves the header, the metadata and every chunk written so far
-on disk (no summary, no footer: it loses the queue, at most ``buffer_seconds`` of simulated time or ``flush_wall``
-of wall time, and the chunk in progress); ``read_recording`` then reads up to the last complete chunk.
+The layout (channels, schemas, encoding, metadata, scene geometry, chunking, compression, options) is specified
+in ``docs/recordings.md``.
 """
 
 from __future__ import annotations
@@ -332,7 +227,7 @@ def _b64_into(src, i, j, tbl, pairs, out, pos) -> int:
     """Standard base64 (padded) of src[i:j] into out[pos:]; returns the end position. tbl: the 64 characters, then
     the 4096 character pairs of every 12 bits (``_B64``); pairs: those pairs as c0 + 256 c1 (``_B64_PAIRS``: one
     load a pair). Compiled by numba, the loop runs over views from 0 (``range``), so that no index can be
-    negative and numba drops its wraparound checks: about 3 GB/s, 2-3 times the loop over i and pos themselves."""
+    negative and numba drops its wraparound checks (faster than a loop over i and pos themselves)."""
     n3 = (j - i) // 3
     s = src[i:i + 3 * n3]
     o = out[pos:pos + 4 * n3]
@@ -705,8 +600,8 @@ class _McapWriter:
     each chunk its message index records, one per channel; at ``finish`` the data end record, the summary
     (schemas, channels, statistics, chunk indexes, metadata indexes), the summary offsets and the footer with the
     summary CRC. The rarely written records are serialised by ``mcap.records``; the hot path is done here, because
-    mcap-python's ``Writer.add_message`` costs about 3-7 us of Python per message and its chunks are compressed at
-    zstd level 3 and CRC-checked: a message is appended to the chunk buffer with one ``struct.pack`` (``add``),
+    mcap-python's ``Writer.add_message`` runs Python for every message and its chunks are compressed at zstd level
+    3 and CRC-checked: a message is appended to the chunk buffer with one ``struct.pack`` (``add``),
     or many records of any channels at once with their index entries (``add_block``), the message index records
     are packed by ``_index_records``, the chunk is compressed with a reused compressor (zstd at ``zstd_level``,
     lz4 frames) and written with its indexes in one ``write``, then the file is flushed.
@@ -715,9 +610,8 @@ class _McapWriter:
     decoder) and the chunk record's uncompressed_crc is 0 ("not computed", as the spec allows), which saves a CRC32
     pass over the records; lz4 and uncompressed chunks get the CRC32 of their records.
 
-    (A background thread for the compression was tried: zstd releases the GIL, but the simulation's numba kernels
-    hold it for a revolution at a time, and the hand-overs of the GIL cost the simulation about what the thread
-    saved the sink.)"""
+    Compression runs in the caller's thread: zstd releases the GIL, but the simulation's numba kernels hold it for
+    a revolution at a time, so a compression thread gains little."""
 
     def __init__(self, f, *, compression: str, zstd_level: int, chunk_bytes: int):
         self.f = f
@@ -948,14 +842,14 @@ class _McapWriter:
 
 
 class McapSink:
-    """Records a run to the MCAP file ``path`` (see the module docstring for the layout).
+    """Records a run to the MCAP file ``path`` (the layout: docs/recordings.md).
 
     chunk_seconds: the most simulated time per chunk (s); compression: "zstd", "lz4" or "none";
     batch_seconds: simulated time per sample message (s); scene_per_rev: SceneUpdates per revolution (0: none);
     plot_per_rev: ``/plot`` messages per revolution (0: none); display_scale: factor on the deflections drawn in
     the scene (1: true scale); scene_points: points of the scene's elastic axis (11); chunk_bytes: the writer's
-    byte limit per chunk (uncompressed); zstd_level: the zstd compression level, -100 to 22 (-20 by default:
-    the file about 45 % larger than at level 3, in a fifth of its time; 1 gives about level 3's size);
+    byte limit per chunk (uncompressed); zstd_level: the zstd compression level, -100 to 22 (-20 by default: fast,
+    a larger file than zstd's default level 3; ``bench_logging.py --mcap-opt zstd_level=N`` prints the sizes);
     buffer_seconds, flush_wall: write() queues batches until they span buffer_seconds of simulated time or the
     first waited flush_wall s of wall time (then the complete chunks go to disk).
     """

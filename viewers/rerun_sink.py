@@ -1,4 +1,4 @@
-"""A ``blade_sim.sinks.Sink`` that records a run for the Rerun viewer (rerun-sdk 0.41).
+"""A ``blade_sim.sinks.Sink`` that records a run for the Rerun viewer: an .rrd file and/or a live viewer.
 
 Usage::
 
@@ -8,97 +8,20 @@ Usage::
     simulate_scenario(sc, sinks=(RerunSink(connect="rerun+http://127.0.0.1:9876/proxy"),))  # a running viewer
     # path and spawn/connect may be combined (the file and the viewer get the same data)
 
-    write_rrd(info, batch, "run.rrd")   # one RunInfo + one SampleBatch (e.g. read from another log) -> .rrd
+    write_rrd(info, batch, "run.rrd")   # one RunInfo + one SampleBatch (e.g. read from an MCAP log) -> .rrd
 
-Open the file with ``rerun run.rrd``. Every sink writes to its own ``rr.RecordingStream`` (never the global one),
-with the blueprint below as the default blueprint.
+Open the file with ``rerun run.rrd``. Every sink writes to its own ``rr.RecordingStream`` (never the global one)
+with ``blueprint()`` as the default blueprint: the deflected blade rotating in 3D with hub and tower (deflections
+drawn ``display_scale`` times, 10 by default), and time series of the tip deflections and root moments, on the
+timelines ``sim_time`` and ``revolution``. This is the recording for looking at a run; the self-contained,
+crash-safe record is the MCAP log (``viewers.mcap_sink``).
 
-Frame: the ground frame of ``blade_sim.loads``, X down, Y lateral, Z downwind (fore-aft), right-handed; it is
-declared with ``ViewCoordinates.DLF`` (X Down, Y Left looking downwind, Z Forward = downwind) at ``/`` so that the
-viewer puts -X up. The hub centre is the origin.
+Why it is built as it is: rerun's cost goes with the rows it is sent, so the seven scalar series are one entity
+(one row a sample), the 3D strips are decimated (``strip_every``, ``strip_points``), and ``write`` only keeps the
+batches, which are sent a few times a run (``flush_seconds``, ``flush_wall``) with one ``send_columns`` per
+entity, the columns handed over as arrow arrays. ``benchmarks/bench_logging.py`` prints the cost.
 
-Entities:
-
-- ``blade/elastic_axis`` (LineStrips3D): the deflected elastic axis, one strip per row of ``strip_points`` points
-  (default 11: every fourth of the 41 stations of ``run_info``, root and tip included, ``strip_stations``; the
-  axis is a smooth combination of the mode shapes: the chords of 11 points stay within about 4 mm of the curve at
-  the default display scale, where the drawn tip moves by metres; it was 21) at every
-  ``strip_every``-th sample counted over the whole run (default 12: every 12 deg of azimuth at the default 1 deg
-  output, 30 strips a revolution, 20 a simulated second at 40 rpm; it was 4, then 8, before the cost of logging
-  was cut: at 8 the strips were a third of the sink's cost), deflections times ``display_scale`` (default 10).
-- ``blade/undeformed`` (LineStrips3D): the undeflected, preconed axis (2 points) at the same rows.
-- ``scene/hub`` (Points3D, static): the hub centre at the origin, radius hub_offset / 2.
-- ``scene/tower`` (LineStrips3D, static): from the hub centre down to the ground, length hub_height along +X.
-- ``signals`` (Scalars, seven series): the tip deflections tip_flap [m], tip_lag [m] (positive against the
-  rotation, the paper's h) and tip_torsion [rad], then the root out-of-plane bending moment by force summation
-  (root_M_out) and by moment-curvature (mc_M_out), and the in-plane one (root_M_in, mc_M_in) [N m].
-- ``info/scenario`` (TextDocument, markdown, static): geometry, display scale, versions and the scenario file;
-  ``info/blade`` (TextDocument, static): the blade file's text.
-- ``/`` (ViewCoordinates.DLF, static).
-
-The scalar entity gets one row per sample holding one scalar per series, in the order of ``SCALAR_ENTITIES`` (all 7
-series at every sample; a static ``SeriesLines`` names the series with their units and colours them): one entity, 1
-row a sample (rerun's cost goes with the rows: every row carries its row id and both timelines; rerun alone, without
-the sink, took 0.29 us a sample of CPU for the series as 2 entities and 0.16 us as one in the same measurement,
-0.25-0.3 us as one in others; it was 7 entities, then 4, then 2). Each time-series view shows some of the series by
-overriding ``SeriesLines.visible_series`` in the view (``VIEWS``); rerun still lists the hidden series in that
-view's legend, where a click shows them, and sizes the view's y axis by the visible series only (its time-series
-view takes the scalar range from the visible series' points, ``add_series_to_plot`` in re_view_time_series), so that
-the tip deflections [m] are not flattened by the root moments [N m] of the same entity. Timelines: ``sim_time`` (a
-duration, the sample time t in s) and ``revolution`` (a sequence, floor((psi - psi_0) / 2 pi) with psi_0 the first
-sample's azimuth of the recording).
-
-Batching (the cost of logging): ``write`` only keeps the batch (its arrays, not copied: a caller must not change
-them afterwards, as for ``McapSink``); the buffer is sent with one ``rr.send_columns`` per entity (3 calls: the
-signals, the two strips) when it holds ``flush_seconds`` of
-simulated time (default 30 s, 20 revolutions at 40 rpm, 7200 samples at 1 deg; it was 10 s: every flush costs
-about 0.2-0.3 ms, 6 calls and as many chunks, 0.1-0.2 us a sample at 10 s), when its first sample was
-buffered ``flush_wall`` s of wall time ago (default 0.5 s: a live viewer never lags the run by more), when it holds
-16384 samples, at ``flush()`` and at ``close()`` (also after Ctrl-C). The columns are handed to rerun ready-made
-(``rr.ComponentColumn`` of a ``ScalarBatch``; the strips as one arrow ListArray, where rerun's own conversion walks
-the strips in Python). At one ``send_columns`` per entity and revolution, with rerun's conversions, the sink cost
-about 6-9 us a sample; so, with 7 scalar entities and strips of 41 points every 8th sample, about 1.1-1.2 us
-(CPU: rerun encodes and writes its chunks on its own threads); with 4 scalar entities about 0.8-1.0 us, three
-quarters of it the scalar rows; with 2 entities and strips of 11 points 0.85-1.0 us; as now (one entity, its
-columns handed over as arrow arrays) 0.5-0.9 us of CPU a sample in the medians of a benchmark (0.49 us in the
-fastest phase of the machine; rerun-sdk itself takes about 0.25-0.3 us a row of 7 scalars and 0.5 us a pair of
-strip rows, the rest is this sink's Python), 5-10 % of the simulation (``benchmarks/bench_logging.py``), plus
-about 10-12 ms per run, most of it rerun's
-own (the recording
-stream and its file sink, about 1 ms; the default blueprint, which rerun logs into a store of its own and sends
-with ``set_sinks``, 7-8 ms in all;
-the 11 static entities, about 1.3 ms; closing the file, 1-2 ms). A process killed outright (SIGKILL) loses the
-buffered samples, at most ``flush_seconds`` of simulated time or ``flush_wall`` of wall time, on top of what rerun
-itself had not written yet (the .rrd then has no footer either way; the crash-safe recording is the MCAP one).
-
-Many recordings in one process: rerun-sdk keeps every Python-made RecordingStream alive after ``disconnect``
-(rerun issue #2116), and ``set_sinks(default_blueprint=...)`` leaves a blueprint stream behind as well. Measured
-here (rerun-sdk 0.41): each closed sink leaves 4 threads and about 1.6 MB, plus about 2 MB for a 20-revolution
-run, and 100 closed sinks keep about 3 % of a core busy with their batchers' timers. A single run is unaffected;
-a loop of thousands of recorded runs should record each run in its own process (as ``blade-sim run`` does).
-
-Geometry of ``blade/elastic_axis`` (all in the ground frame): at azimuth psi the radial unit vector is
-x = cos(psi) X + sin(psi) Y, the tangential (direction of rotation) y = -sin(psi) X + cos(psi) Y; with precone bp the
-blade axis is e_x = cos(bp) x + sin(bp) Z and the flap direction e_z = -sin(bp) x + cos(bp) Z. The point at
-x0 = xbar l is r = e1 x + x0 e_x + s (v y + w e_z) with w = l sum_i g_i flap_i(xbar), v = -l sum_i h_i lag_i(xbar)
-(g, h the first N and next N entries of the state) and s = ``display_scale``. The default s = 10 exaggerates the
-deflections tenfold: at the Mod-0 rated point the tip flap is about 0.15 m and the tip lag about 0.07 m on a
-17.8 m blade, hardly visible at true scale; pass ``display_scale=1`` for true scale. The scale is written into the
-entity's label and into ``info/scenario``. The scalar entities are never scaled. (The revolution index adds 1e-9
-to the quotient so that a sample at exactly psi_0 + 2 pi k, up to rounding, starts revolution k.)
-
-Blueprint (``blueprint()``, sent as the default blueprint of the file / viewer): a horizontal split, the 3D view
-of ``blade/**`` and ``scene/**`` on the left (3/5), on the right a column of four time-series views: tip flap and
-lag [m], tip torsion [rad], root out-of-plane moment and root in-plane moment [N m] (force summation against
-moment-curvature), each showing its series of ``signals``.
-
-Reading a file back in rerun 0.41 (there is no ``rerun.dataframe`` / ``rerun.recording`` module any more)::
-
-    reader = rr.chunk.RrdReader("run.rrd")          # .recordings(), .blueprints(): the stores in the file
-    for chunk in reader.stream():                   # rr.chunk.Chunk: entity_path, num_rows, is_static,
-        rb = chunk.to_record_batch()                # timeline_names; columns "sim_time", "Scalars:scalars", ...
-
-and ``rerun rrd verify run.rrd`` checks a file.
+The entities, timelines, blueprint, geometry and options are specified in ``docs/recordings.md``.
 """
 
 from __future__ import annotations
@@ -167,8 +90,8 @@ class RerunSink:
 
     ``display_scale`` multiplies the deflections drawn in 3D (not the scalars); ``strip_every`` decimates the 3D
     line strips to every n-th sample (counted over the whole run); ``flush_seconds`` (simulated time) and
-    ``flush_wall`` (wall time) bound how long samples wait in the sink's buffer before they are sent to rerun. See
-    the module docstring for the entities.
+    ``flush_wall`` (wall time) bound how long samples wait in the sink's buffer before they are sent to rerun. The
+    entities: docs/recordings.md.
     """
 
     def __init__(self, path=None, *, spawn: bool = False, connect=None, application_id: str = "blade-sim",
@@ -251,7 +174,7 @@ class RerunSink:
         self._static(info)
 
     def write(self, batch) -> None:
-        """Buffer the batch; send the buffer when it is due (see the module docstring, Batching)."""
+        """Buffer the batch; send the buffer when it is due (docs/recordings.md, Batching)."""
         if self.rec is None:
             raise RuntimeError("RerunSink.write before open")
         n = len(batch)
@@ -350,8 +273,8 @@ class RerunSink:
 
     def _send_scalars(self, t, psi, scal) -> None:
         """One send_columns per scalar entity: rows t, values scal[:, k]. The columns are built directly
-        (``rr.ComponentColumn`` of a ``ScalarBatch`` made from an arrow array, which rerun takes as it is: from a
-        numpy array it converts the values again: 0.2 ms for 7200 rows of 7), not by ``Scalars.columns``."""
+        (``rr.ComponentColumn`` of a ``ScalarBatch`` made from an arrow array, which rerun takes as it is; from a
+        numpy array it would convert the values again), not by ``Scalars.columns``."""
         import pyarrow as pa
 
         rr = _rr()
