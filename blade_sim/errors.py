@@ -1,11 +1,13 @@
-"""Errors raised for bad user input: one line naming the source, the field and the rule."""
+"""The errors of blade-sim: ``InputError`` for bad input in files, command lines and FMU parameters (one line naming
+the source, the field and the rule), ``NumericalError`` for numerical conditions of a computation (a Floquet
+multiplier too close to 1, a divergence). Misuse of the Python API raises ``ValueError`` or ``TypeError``."""
 
 from __future__ import annotations
 
 import tomllib
 from pathlib import Path
 
-__all__ = ["InputError", "read_toml"]
+__all__ = ["InputError", "NumericalError", "read_toml"]
 
 
 class InputError(ValueError):
@@ -22,6 +24,10 @@ class InputError(ValueError):
 
     def __reduce__(self):  # picklable across process pools
         return (InputError, (self.source, self.field, self.rule))
+
+
+class NumericalError(RuntimeError):
+    """A numerical condition of a computation, not of its input (a per-rev crossing, a divergence); one line."""
 
 
 def read_toml(path: str | Path) -> tuple[dict, str]:

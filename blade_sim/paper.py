@@ -89,7 +89,7 @@ def _response(kw: dict, trimmed: bool = False) -> dict:
         nl = simulator_for(sc)
         nl.set_state(q0)
         t4, v4 = nl.run(4 * T, T / 360)
-    from .loads import OUTPUT_NAMES as names
+    from .model.signals import OUTPUT_NAMES as names
 
     col = {n: i for i, n in enumerate(names)}
     s = sc.turbine.M_b * sc.turbine.Omega**2 * sc.blade.length**2

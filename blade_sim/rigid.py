@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .aero import angle_of_attack, strip_loads
+from .model.aero import angle_of_attack, strip_loads
 from .blade import Blade
 from .constants import PAPER, TurbineConstants
 

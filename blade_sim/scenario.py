@@ -57,9 +57,8 @@ from pathlib import Path
 
 from .blade import Blade, blade_from_dict, load_blade, resolve_blade_path
 from .constants import PAPER, TurbineConstants
-from .equations import Inputs, ModelOptions
+from .model import Gust, Inputs, ModelOptions
 from .errors import InputError, read_toml
-from .wind import Gust
 
 __all__ = ["Scenario", "load_scenario", "load_blade_or_scenario", "scenario_from_dict", "scenario_toml"]
 

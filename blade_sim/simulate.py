@@ -1,12 +1,11 @@
-"""Time stepping of the nonlinear equations q' = Z + L q + N (``blade_sim.equations``): a fixed-step integrator for
-co-simulation steps and scipy's solve_ivp for reference runs.
+"""The time-domain simulator: the nonlinear equations q' = Z + L q + N (``blade_sim.model``) stepped by the
+fixed-step RK4 of ``blade_sim.integrators``, for co-simulation steps and recorded runs, and scipy's solve_ivp for
+reference runs.
 
-The fixed-step integrator is the classical 4th-order Runge-Kutta method in psi with the step split into equal
-substeps of at most ``max_substep`` (rad of azimuth, 1 deg by default; the torsion mode at 29.6/rev then has
-omega h = 0.52, well inside RK4's stability limit of 2.8). Inputs are held over a step (zero-order hold). The
-integration loop is compiled with numba where available; the same Python function runs uncompiled elsewhere.
-
-Time: t in s, psi = psi0 + Omega t. The state is a plain float64 array [t, psi, q (6N)], saved and restored exactly.
+The step is split into equal substeps of at most ``max_substep`` (rad of azimuth, 1 deg by default; the torsion
+mode at 29.6/rev then has omega h = 0.52, well inside RK4's stability limit of 2.8). Inputs are held over a step
+(zero-order hold). Time: t in s, psi = psi0 + Omega t. The state is a plain float64 array [t, psi, q (6N)], saved
+and restored exactly. A run that diverges or is interrupted keeps what it computed (``SimulationResult.status``).
 """
 
 from __future__ import annotations
@@ -17,152 +16,42 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equations import (_S_OMEGA, _U_T, BladeModel, Inputs, _kernel, _kernel_inline, _kernel_jit, numba,
-                        with_globals)
-from .aero import ALPHA_LINEAR
-from .errors import InputError
-from .loads import OUTPUT_NAMES, OUTPUT_UNITS, _outputs, _outputs_inline
+from .errors import InputError, NumericalError
+from .integrators import DIVERGENCE_LIMIT, outputs_at, rk4, step_outputs
+from .model import BladeModel, Inputs, build_model
+from .model.aero import ALPHA_LINEAR
+from .model.jit import entry_point, plain
+from .model.kernel import rhs
+from .model.signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, Input
+from .periodic import periodic_solution
 
 __all__ = ["Simulator", "SimulationDiverged", "SimulationResult", "simulate_scenario", "simulator_for", "check_inputs",
-           "INPUT_LIMITS", "DIVERGENCE_LIMIT"]
+           "DIVERGENCE_LIMIT"]
 
-DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
-
-# allowed ranges of the step inputs (SI, rad): name -> (low, high)
-INPUT_LIMITS = {
-    "V0": (0.0, 80.0),
-    "shear_exponent": (0.0, 1.0),
-    "inclination": (-math.radians(89.0), math.radians(89.0)),
-    "theta_GS": (-math.radians(45.0), math.radians(45.0)),
-    "nu": (-40.0, 40.0),
-    "hub_acc_fa": (-200.0, 200.0),
-    "hub_acc_ss": (-200.0, 200.0),
-    "hub_vel_fa": (-50.0, 50.0),
-    "hub_vel_ss": (-50.0, 50.0),
-}
-_FIELDS = ("V0", "shear_exponent", "inclination", "theta_GS", "nu", "hub_acc_fa", "hub_acc_ss", "hub_vel_fa",
-           "hub_vel_ss")  # the Inputs fields in the order of the kernel's input vector (_U_*)
-_LIMITS = tuple(INPUT_LIMITS[n] for n in _FIELDS)
+_N_IN = len(INPUTS)
+_LIMITS = tuple((s.low, s.high) for s in INPUTS)
 _N_OUT = len(OUTPUT_NAMES)
+_KEY = (Input.V0, Input.theta_GS, Input.inclination)  # the inputs of the operating point (induced velocity)
 
 
-class SimulationDiverged(RuntimeError):
-    """The state left the physical range; the message says when and in which DOF."""
+class SimulationDiverged(NumericalError):
+    """The state left the physical range; the message says when and in which DOF. ``batch``: the samples recorded
+    before it (a ``blade_sim.sinks.SampleBatch``), when it came from a recorded run."""
 
-    def __init__(self, t: float, dof: str, value: float):
-        self.t, self.dof, self.value = t, dof, value
+    def __init__(self, t: float, dof: str, value: float, batch=None):
+        self.t, self.dof, self.value, self.batch = t, dof, value, batch
         super().__init__(f"simulation diverged at t = {t:.6g} s: {dof} = {value:.3g} (limit {DIVERGENCE_LIMIT:g})")
 
 
 def check_inputs(inputs: Inputs, source: str = "inputs") -> None:
-    """Raise InputError naming the quantity when an input is NaN, infinite or out of range."""
-    for name, (lo, hi) in INPUT_LIMITS.items():
-        v = getattr(inputs, name)
+    """Raise InputError naming the quantity when an input is NaN, infinite or out of its range (``INPUTS``)."""
+    for sig in INPUTS:
+        v = getattr(inputs, sig.name)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-            raise InputError(source, name, f"must be a finite number, got {v!r}")
-        if not (lo <= v <= hi):
-            raise InputError(source, name, f"must lie in [{lo:g}, {hi:g}] (SI units, angles in rad), got {v!r}")
-
-
-def _rk4(psi, t, q, h, n, u, nl, kd, n_out, out):
-    """n RK4 steps of size h (rad); outputs every n_out steps into out (rows). Returns (psi, t, q, rows, status)
-    with status = -1 when all went well, else the index of the first coordinate that left DIVERGENCE_LIMIT."""
-    Om = kd.sc[_S_OMEGA]
-    dt = h / Om
-    rows = 0
-    status = -1
-    uk = u.copy()
-    acc = np.empty(q.shape[0])
-    k = q
-    for i in range(n):
-        # the four stages through one call of the kernel (compiled: one inlined copy of it, a quarter of the
-        # compilation time); acc = k1 + 2 k2 + 2 k3 + k4 summed in that order
-        for s in range(4):
-            if s == 0:
-                ps = psi
-                qs = q
-                uk[_U_T] = t
-            elif s == 3:
-                ps = psi + h
-                qs = q + h * k
-                uk[_U_T] = t + dt
-            else:
-                ps = psi + 0.5 * h
-                qs = q + 0.5 * h * k
-                uk[_U_T] = t + 0.5 * dt
-            k = _kernel(ps, qs, uk, nl, kd)
-            if s == 0:
-                acc[:] = k
-            elif s == 3:
-                acc += k
-            else:
-                acc += 2.0 * k
-        q = q + (h / 6.0) * acc
-        psi = psi + h
-        t = t + dt
-        bad = -1
-        for j in range(q.shape[0] // 2):
-            if not (abs(q[j]) < DIVERGENCE_LIMIT):
-                bad = j
-                break
-        if bad >= 0:
-            status = bad
-            break
-        if n_out > 0 and (i + 1) % n_out == 0 and rows < out.shape[0]:
-            qd = _kernel(psi, q, uk, nl, kd)
-            o = _outputs(psi, q, qd, uk, nl, kd)
-            no = o.shape[0]
-            out[rows, :no] = o
-            if out.shape[1] >= no + 1 + q.shape[0]:  # wide rows also hold the azimuth and the state
-                out[rows, no] = psi
-                out[rows, no + 1:no + 1 + q.shape[0]] = q
-            rows += 1
-    return psi, t, q, rows, status
-
-
-def _step_outputs(state, h, n, u, nl, kd, out_row):
-    """n RK4 steps (as _rk4) of the state [t, psi, q] in place and the outputs at the end state with the end time's
-    inputs into out_row, in one call (one dispatch per co-simulation step). Returns the status of _rk4."""
-    psi, t, q, rows, status = _rk4(state[1], state[0], state[2:], h, n, u, nl, kd, n, out_row.reshape(1, -1))
-    state[0] = t
-    state[1] = psi
-    state[2:] = q
-    return status
-
-
-def _outputs_at(state, u, nl, kd, out_row):
-    """The outputs of the state [t, psi, q] with the inputs u at its time into out_row (q' from the equations)."""
-    uk = u.copy()
-    uk[_U_T] = state[0]
-    q = state[2:]
-    qd = _kernel(state[1], q, uk, nl, kd)
-    out_row[:] = _outputs(state[1], q, qd, uk, nl, kd)
-
-
-if numba is not None:
-    _rk4_jit = numba.njit(cache=True)(with_globals(_rk4, _kernel=_kernel_inline, _outputs=_outputs_inline))
-    _rk4_inline = numba.njit(cache=True, inline="always")(
-        with_globals(_rk4, _kernel=_kernel_inline, _outputs=_outputs_inline))
-    _outputs_at_jit = numba.njit(cache=True)(with_globals(_outputs_at, _kernel=_kernel_inline,
-                                                          _outputs=_outputs_inline))
-    _step_outputs_jit = numba.njit(cache=True)(with_globals(_step_outputs, _rk4=_rk4_inline))
-else:  # pragma: no cover
-    _rk4_jit = _rk4
-    _step_outputs_jit = _step_outputs
-    _outputs_at_jit = _outputs_at
-
-
-def _entry_point(f, args):
-    """The compiled entry point of numba dispatcher f for the types of args, or f itself.
-
-    Calling it skips the dispatcher's resolution of the argument types, which for the kernel data (a named tuple
-    of 36 arrays) costs about 3 us a call; the caller must pass arguments of the same types every time."""
-    if numba is None or not hasattr(f, "compile"):
-        return f
-    try:
-        return f.compile(tuple(numba.typeof(a) for a in args))
-    except Exception:  # pragma: no cover - any numba API difference: the plain dispatcher
-        return f
+            raise InputError(source, sig.name, f"must be a finite number, got {v!r}")
+        if not sig.contains(v):
+            raise InputError(source, sig.name, f"must lie in [{sig.low:g}, {sig.high:g}] (SI units, angles in rad), "
+                             f"got {v!r}")
 
 
 class Outputs:
@@ -188,7 +77,7 @@ class Simulator:
     """Steps one blade forward in time.
 
     Args:
-        model: the equations (``blade_sim.equations.build_model``).
+        model: the equations (``blade_sim.model.build_model``).
         inputs: initial inputs. ``induced``: "momentum" recomputes the induced velocity from momentum theory
             whenever V0, theta_GS or the inclination change (quasi-steady inflow); "initial" computes it once, for
             the operating point of the initial inputs, and keeps it (the paper's "fixed for an operating point";
@@ -221,7 +110,7 @@ class Simulator:
         self._warned_alpha = False
         self._nl = 0.0 if linear else 1.0
         self._Om = float(model.Omega)
-        self._uvec = np.zeros(10)  # the resolved inputs in the kernel's order (_U_*), the time slot last
+        self._uvec = np.zeros(_N_IN + 1)  # the resolved inputs in the kernel's order (Input), the time last
         self._inputs = None  # the Inputs object of _uvec, made when asked for
         self._step_fn = self._outputs_fn = None  # compiled entry points, resolved at the first call
         self._set_values(self._values_of(inputs))
@@ -257,18 +146,17 @@ class Simulator:
         """The inputs of the next step, the induced velocity resolved. Assigning sets them as given (no checks, no
         induced-velocity model: what a saved state restores)."""
         if self._inputs is None:
-            self._inputs = Inputs(*self._uvec[:9].tolist())
+            self._inputs = Inputs(*self._uvec[:_N_IN].tolist())
         return self._inputs
 
     @inputs.setter
     def inputs(self, value: Inputs) -> None:
-        self._uvec[:9] = self._values_of(value)
+        self._uvec[:_N_IN] = self._values_of(value)
         self._inputs = value
 
     @staticmethod
     def _values_of(inputs: Inputs) -> list:
-        return [inputs.V0, inputs.shear_exponent, inputs.inclination, inputs.theta_GS, inputs.nu,
-                inputs.hub_acc_fa, inputs.hub_acc_ss, inputs.hub_vel_fa, inputs.hub_vel_ss]
+        return [getattr(inputs, n) for n in INPUT_NAMES]
 
     def _set_values(self, vals) -> None:
         """Check the input values (the Inputs fields in order) and make them the inputs, with the induced velocity of
@@ -280,18 +168,18 @@ class Simulator:
         if self.induced == "none":
             nu = 0.0
         elif self.induced == "fixed":
-            nu = vals[4]
+            nu = vals[Input.nu]
         elif self.induced == "initial" and self._nu_key is not None:
             nu = self._nu
         else:
-            key = (vals[0], vals[3], vals[2])
+            key = tuple(vals[i] for i in _KEY)
             if key != self._nu_key:
-                self._operating_point(vals[0], vals[3], vals[2])
+                self._operating_point(*key)
                 self._nu_key = key
             nu = self._nu
         u = self._uvec
-        u[:9] = vals
-        u[4] = nu
+        u[:_N_IN] = vals
+        u[Input.nu] = nu
         self._inputs = None
 
     def _operating_point(self, V0, theta_GS, inclination):
@@ -311,14 +199,14 @@ class Simulator:
         (the induced velocity of momentum theory): the only part of a step with compiled kernels that can warn."""
         if self.induced in ("none", "fixed") or (self.induced == "initial" and self._nu_key is not None):
             return False
-        return (vals[0], vals[3], vals[2]) != self._nu_key
+        return tuple(vals[i] for i in _KEY) != self._nu_key
 
     def prepare(self) -> None:
         """Compile (or load from numba's cache) what ``step`` runs, so that the first step does not pay for it."""
         if self.jit and self._step_fn is None:
             row = np.empty(_N_OUT)
-            self._step_fn = _entry_point(_step_outputs_jit, (self._state.copy(), 0.01, 1, self._uvec, self._nl,
-                                                             self.model.data, row))
+            self._step_fn = entry_point(step_outputs, (self._state.copy(), 0.01, 1, self._uvec, self._nl,
+                                                       self.model.data, row))
 
     def _resolve(self, inputs: Inputs) -> Inputs:
         """The inputs with the induced velocity resolved, as they would be stepped (checked; the simulator's
@@ -331,7 +219,7 @@ class Simulator:
 
     def _u(self) -> np.ndarray:
         u = self._uvec.copy()
-        u[_U_T] = self._state[0]
+        u[Input.t] = self._state[0]
         return u
 
     def _outputs_now(self) -> Outputs:
@@ -340,9 +228,9 @@ class Simulator:
             f = self._outputs_fn
             if f is None:
                 args = (self._state, self._uvec, self._nl, self.model.data, row)
-                f = self._outputs_fn = _entry_point(_outputs_at_jit, args)
+                f = self._outputs_fn = entry_point(outputs_at, args)
         else:
-            f = _outputs_at
+            f = self._kernel(outputs_at)
         f(self._state, self._uvec, self._nl, self.model.data, row)
         return Outputs(float(self._state[0]), row)
 
@@ -359,7 +247,7 @@ class Simulator:
         return self._last
 
     def outputs_with_values(self, values) -> Outputs:
-        """``outputs_with`` for input values in the order of the Inputs fields (a sequence of 9 numbers)."""
+        """``outputs_with`` for input values in the order of the Inputs fields (a sequence of one number per input)."""
         self._set_values(values)
         self._last = self._outputs_now()
         return self._last
@@ -373,7 +261,7 @@ class Simulator:
         return self._advance(dt)
 
     def step_values(self, dt: float, values) -> Outputs:
-        """``step`` for input values in the order of the Inputs fields (a sequence of 9 numbers; nu is replaced
+        """``step`` for input values in the order of the Inputs fields (one number per input; nu is replaced
         unless induced = "fixed"), without building an Inputs object: the co-simulation route."""
         if type(dt) is not float or not (0 < dt <= 3600.0):  # noqa: E721
             self._check_dt(dt)
@@ -394,9 +282,9 @@ class Simulator:
         if f is None:
             if self.jit:
                 args = (st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row)
-                f = self._step_fn = _entry_point(_step_outputs_jit, args)
+                f = self._step_fn = entry_point(step_outputs, args)
             else:
-                f = _step_outputs
+                f = self._kernel(step_outputs)
         status = f(st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row)
         if status >= 0:
             self._check(status, float(st[0]), st[2:])
@@ -433,27 +321,35 @@ class Simulator:
         out[0, no + 1:] = self._state[2:]
         t0 = self.t
         u = self.inputs.vector(0.0)[:-1]
-        rows = self._integrate(h, n_rows * per, per, out[1:])
-        self._last = self._outputs_now()
+        rows, status, t_end, psi_end, q_end = self._integrate(h, n_rows * per, per, out[1:])
         k0 = 0 if first else 1
-        out = out[k0:rows + 1]
         t = (t0 + output_dt * np.arange(rows + 1))[k0:]
-        return SampleBatch(t=t, psi=out[:, no].copy(), outputs=out[:, :no].copy(), states=out[:, no + 1:].copy(),
-                           inputs=np.tile(u, (len(t), 1)))
+        out = out[k0:rows + 1]
+        batch = SampleBatch(t=t, psi=out[:, no].copy(), outputs=out[:, :no].copy(), states=out[:, no + 1:].copy(),
+                            inputs=np.tile(u, (len(t), 1)))
+        if status >= 0:  # the state is left where the run started; the samples before the divergence are kept
+            raise self._diverged(status, t_end, q_end, batch=batch)
+        self._state = np.concatenate([[t_end, psi_end], q_end])
+        self._last = self._outputs_now()
+        return batch
+
+    def _diverged(self, status, t, q, batch=None):
+        N = self.model.n_modes
+        dof = ("flap", "lag", "torsion")[status // N]
+        return SimulationDiverged(t, f"{dof} mode {status % N + 1} (q[{status}])", float(q[status]), batch)
 
     def _check(self, status, t, q):
         if status >= 0:
-            N = self.model.n_modes
-            dof = ("flap", "lag", "torsion")[status // N]
-            raise SimulationDiverged(t, f"{dof} mode {status % N + 1} (q[{status}])", float(q[status]))
+            raise self._diverged(status, t, q)
 
     def _integrate(self, h, n, n_out, out):
-        f = _rk4_jit if self.jit else _rk4
-        psi, t, q, rows, status = f(self.psi, self.t, self._state[2:].copy(), h, n, self._u(), self._nl,
-                                    self.model.data, n_out, out)
-        self._check(status, t, q)
-        self._state = np.concatenate([[t, psi], q])
-        return rows
+        """n RK4 steps of h from the current state, outputs every n_out into out: (rows, status, t, psi, q)."""
+        psi, t, q, rows, status = self._kernel(rk4)(self.psi, self.t, self._state[2:].copy(), h, n, self._u(),
+                                                    self._nl, self.model.data, n_out, out)
+        return rows, status, t, psi, q
+
+    def _kernel(self, f):
+        return f if self.jit else plain(f)
 
     # --- reference ---
     def solve_ivp(self, duration: float, t_eval=None, rtol: float = 1e-10, atol: float = 1e-12, method="DOP853"):
@@ -463,12 +359,12 @@ class Simulator:
         Om = self.model.Omega
         u = self._u()
         nl = 0.0 if self.linear else 1.0
-        k = _kernel_jit if self.jit else _kernel
+        k = self._kernel(rhs)
         t0, psi0 = self.t, self.psi
 
         def f(psi, q):
             uu = u.copy()
-            uu[_U_T] = t0 + (psi - psi0) / Om
+            uu[Input.t] = t0 + (psi - psi0) / Om
             return k(psi, q, uu, nl, self.model.data)
 
         te = None if t_eval is None else psi0 + Om * (np.asarray(t_eval) - t0)
@@ -480,8 +376,9 @@ class Simulator:
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
     """A recorded run: t (s), values (rows in the order of ``names``, SI ``units``), and the scale
-    M_b Omega^2 l^2 (N m) that makes root moments nondimensional. ``interrupted`` is True when a run was stopped
-    (Ctrl-C) and holds what was computed up to then."""
+    M_b Omega^2 l^2 (N m) that makes root moments nondimensional. As scipy's ``solve_ivp`` result, a run that did
+    not finish keeps the samples computed up to then: ``status`` 0 (finished), 1 (interrupted, Ctrl-C) or -1
+    (diverged), with a one-line ``message``."""
 
     t: np.ndarray
     values: np.ndarray
@@ -489,7 +386,16 @@ class SimulationResult:
     units: tuple[str, ...]
     moment_scale: float
     scenario_name: str = ""
-    interrupted: bool = False
+    status: int = 0
+    message: str = "finished"
+
+    @property
+    def success(self) -> bool:
+        return self.status == 0
+
+    @property
+    def interrupted(self) -> bool:
+        return self.status == 1
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[:, self.names.index(name)]
@@ -542,9 +448,6 @@ class _Progress:
 
 def simulator_for(scenario, *, jit: bool = True) -> Simulator:
     """Build the model of a scenario and a simulator at its initial condition (rest, or Eq. 29's periodic one)."""
-    from .equations import build_model
-    from .equilibrium import periodic_solution
-
     model = build_model(scenario.blade, scenario.options, scenario.turbine, jit=jit)
     sim = Simulator(model, scenario.inputs, linear=scenario.linear, induced=scenario.induced,
                     max_substep=scenario.max_substep)
@@ -558,9 +461,9 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
                       sinks: tuple = ()) -> SimulationResult:
     """Run a scenario (its duration, or ``duration`` s) and return the recorded outputs.
 
-    The run advances one revolution at a time with a progress bar; Ctrl-C stops it and returns what was done.
-    ``sinks`` (``blade_sim.sinks.Sink``) receive every sample, a revolution per batch, and are closed at the end,
-    also after an interruption.
+    The run advances one revolution at a time with a progress bar; Ctrl-C or a divergence stops it and the result
+    holds what was done (``status``, ``message``). ``sinks`` (``blade_sim.sinks.Sink``) receive every sample, a
+    revolution per batch, and are closed at the end, also after an interruption.
     """
     from .sinks import run_info
 
@@ -577,21 +480,30 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
     ts, vals = [np.array([sim.t])], [sim.outputs.values[None, :]]
     bar = _Progress(n_total, f"{scenario.name}", enabled=progress)
     done = 0
-    interrupted = False
+    status, message = 0, "finished"
+
+    def keep(b, first):
+        for s in sinks:
+            s.write(b)
+        ts.append(b.t[1:] if first else b.t)
+        vals.append(b.outputs[1:] if first else b.outputs)
+
     try:
         first = True
         while done < n_total:
             k = min(per_chunk, n_total - done)
-            b = sim.record(k * dt, dt, first=first)
-            for s in sinks:
-                s.write(b)
-            ts.append(b.t[1:] if first else b.t)
-            vals.append(b.outputs[1:] if first else b.outputs)
+            try:
+                b = sim.record(k * dt, dt, first=first)
+            except SimulationDiverged as e:
+                keep(e.batch, first)
+                status, message = -1, str(e)
+                break
+            keep(b, first)
             first = False
             done += k
             bar.update(done)
     except KeyboardInterrupt:
-        interrupted = True
+        status, message = 1, "interrupted"
     finally:
         bar.close()
         for s in sinks:
@@ -599,4 +511,4 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
     m = sim.model
     return SimulationResult(t=np.concatenate(ts), values=np.concatenate(vals), names=OUTPUT_NAMES,
                             units=OUTPUT_UNITS, moment_scale=m.turbine.M_b * m.Omega**2 * m.blade.length**2,
-                            scenario_name=scenario.name, interrupted=interrupted)
+                            scenario_name=scenario.name, status=status, message=message)

@@ -5,7 +5,7 @@ self-contained and to draw the blade), then batches of samples (``SampleBatch``:
 can write columns instead of one call per sample), and ``close()`` at the end, also when a run is interrupted.
 
 Units: SI; time t in s; psi in rad; the modal state q in the nondimensional coordinates of
-``blade_sim.equations`` (g, h = tip deflection / l, f = tip twist in rad, then their d/dpsi).
+``blade_sim.model`` (g, h = tip deflection / l, f = tip twist in rad, then their d/dpsi).
 """
 
 from __future__ import annotations
@@ -16,11 +16,10 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["RunInfo", "SampleBatch", "Sink", "MemorySink", "run_info", "INPUT_NAMES"]
+from .model.signals import INPUT_NAMES, INPUT_UNITS, OUTPUT_NAMES, OUTPUT_UNITS, state_names
 
-INPUT_NAMES = ("V0", "shear_exponent", "inclination", "theta_GS", "nu", "hub_acc_fa", "hub_acc_ss", "hub_vel_fa",
-               "hub_vel_ss")
-INPUT_UNITS = ("m/s", "1", "rad", "rad", "m/s", "m/s^2", "m/s^2", "m/s", "m/s")
+__all__ = ["RunInfo", "SampleBatch", "Sink", "MemorySink", "run_info"]
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,7 +27,7 @@ class RunInfo:
     """What a recording needs besides the samples.
 
     scenario_name, scenario_text (the scenario file's text), blade_text (the blade file's text), versions
-    (package -> version); output_names/units (``blade_sim.loads``), state_names (6N), input_names/units;
+    (package -> version); output_names/units (``blade_sim.model.signals``), state_names (6N), input_names/units;
     geometry for drawing: length l (m), hub_offset e1 (m), precone (rad), hub_height H (m), Omega (rad/s),
     xbar (K stations x/l) and the mode shapes there, flap/lag/torsion (N, K) (tip value 1): the deflections are
     w = l sum g_i eta_i, v = -l sum h_i gamma_i (along the rotation), phi = sum f_i phi_i.
@@ -126,8 +125,6 @@ def _versions() -> tuple:
 
 def run_info(scenario, model, n_stations: int = 41) -> RunInfo:
     """The RunInfo of a scenario's run with its model."""
-    from .loads import OUTPUT_NAMES, OUTPUT_UNITS
-
     versions = dict(_versions())
     blade_text = ""
     src = getattr(scenario.blade, "source", "")
@@ -137,8 +134,7 @@ def run_info(scenario, model, n_stations: int = 41) -> RunInfo:
     except OSError:
         pass
     N = model.n_modes
-    states = tuple([f"g{i + 1}" for i in range(N)] + [f"h{i + 1}" for i in range(N)] + [f"f{i + 1}" for i in range(N)])
-    states = states + tuple(s + "_dot" for s in states)
+    states = state_names(N)
     xb = np.linspace(0.0, 1.0, n_stations)
     fl, lg, tr = model.shapes_at(xb)
     return RunInfo(scenario_name=scenario.name, scenario_text=scenario.text, blade_text=blade_text, versions=versions,

@@ -5,7 +5,7 @@ linear system from Urabe's closed form (Eqs. 27 and 29, q0 = (I - Phi_L)^-1 q_p(
 the system linearized about that periodic solution (Eqs. 30-34). The paper calls the exponents of Phi_L "linear"
 and those of Phi_N "nonlinear". zeta = ln|Lambda| / (2 pi) is in units of Omega (time is psi).
 
-The periodic solution is refused (InputError) when a multiplier of Phi_L is within ``min_distance`` of 1: Eq. 27
+The periodic solution is refused (NumericalError) when a multiplier of Phi_L is within ``min_distance`` of 1: Eq. 27
 then has no unique solution; the test is on the multipliers, not on zeta. When the linear system is unstable the
 periodic solution exists but "is of no practical significance" (the paper): a warning says so.
 """
@@ -20,8 +20,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .equations import BladeModel, Inputs
-from .equilibrium import MAGNUS_STEPS, floquet_pair, fundamental, linearized_along, periodic_solution
+from .model import BladeModel, Inputs
+from .periodic import MAGNUS_STEPS, floquet_pair, fundamental, linearized_along, periodic_solution
 from .errors import InputError
 from .floquet import FloquetResult, floquet
 
@@ -109,7 +109,7 @@ def stability(model: BladeModel, inputs: Inputs, *, linearized: bool = True, n_s
               check_steps: bool = False, min_distance: float = 1e-6, method: str = "magnus") -> StabilityResult:
     """Linear and linearized Floquet stability at the operating point ``inputs`` (its nu already set).
 
-    method: "magnus" (default: fourth-order Magnus steps, ``blade_sim.equilibrium.floquet_pair``; n_steps per
+    method: "magnus" (default: fourth-order Magnus steps, ``blade_sim.periodic.floquet_pair``; n_steps per
     revolution, default 48, resolve the Mod-0 exponents to about 1e-8) or "rk4" (the classical RK4 fundamental
     matrix, the independent reference; n_steps default 1440, which resolve the 29.6/rev torsion mode's zeta to about
     1e-5). check_steps: repeat with twice the steps and report the largest change of zeta as ``step_error``.

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, NumericalError
 
 __all__ = ["SweepResult", "sweep", "parse_sweep", "scenario_with", "analyze_point", "analyze_points", "SWEEP_NAMES",
            "CROSSING_WARN"]
@@ -119,7 +119,7 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
                   _scenario=None) -> dict:
     """Stability of one sweep point as plain numbers (picklable; safe to run on any worker). n_steps: Magnus steps
     per revolution (``blade_sim.stability``; None: its default)."""
-    from .equations import build_model
+    from .model import build_model
     from .stability import stability
     from .trim import trim
 
@@ -160,7 +160,7 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
         warnings.simplefilter("always")
         try:
             st = stability(model, inputs, linearized=linearized, n_steps=n_steps)
-        except InputError as e:
+        except NumericalError as e:
             row["notes"].append(str(e))
             return row
     row["notes"] += [str(w.message) for w in caught]

@@ -34,6 +34,7 @@ import os
 import struct
 import sys
 import time
+import types
 import zlib
 from pathlib import Path
 
@@ -457,7 +458,9 @@ def _const_groups(iv, bnd):
 try:  # compiled where numba is present (as blade_sim's kernels); else the numpy version (_fixed_text) is used
     import numba
 
-    from blade_sim.equations import with_globals
+    def with_globals(f, **names):
+        """A copy of f whose global names are rebound (to call the compiled versions of its helpers)."""
+        return types.FunctionType(f.__code__, {**f.__globals__, **names}, f.__name__, f.__defaults__, f.__closure__)
 
     _put_jit = numba.njit(cache=True, inline="always")(_put)
     _render_jit = numba.njit(cache=True)(with_globals(_render, _put=_put_jit))

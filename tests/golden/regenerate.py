@@ -52,21 +52,21 @@ def run(name: str, sinks=()):
 def rigid_power(sim, t, psi):
     """Independent reference: rigid-blade strip theory (blade_sim.rigid) at each sample's uniform axial wind
     V0 cos(gamma) B(psi) + gust along Z, at the operating point's fixed induced velocity; power of one blade."""
-    from blade_sim.wind import tower_shadow
+    from blade_sim.model.inflow import shadow
 
     m, inp, o = sim.model, sim.inputs, sim.model.options
     R = m.rigid_rotor
     out = []
     for tk, pk in zip(t, psi):
-        V = inp.V0 * math.cos(inp.inclination) * float(tower_shadow(pk, o.shadow_amplitude, o.shadow_half_width))
-        V += sum(g.velocity(tk)[2] for g in o.gusts)
+        V = inp.V0 * math.cos(inp.inclination) * shadow(pk, o.shadow_amplitude, o.shadow_half_width)
+        V += sum(g.amplitude * math.cos(g.frequency * tk + g.phase) * g.direction[2] for g in o.gusts)
         py, _, _ = R._loads(V, inp.nu, inp.theta_GS)
         out.append(m.Omega * float((py * R.r) @ R.w))
     return np.array(out)
 
 
 def checks(name: str, sc, sim, b) -> list[tuple[str, float, float, bool]]:
-    from blade_sim.loads import OUTPUT_NAMES
+    from blade_sim.model.signals import OUTPUT_NAMES
 
     col = {n: i for i, n in enumerate(OUTPUT_NAMES)}
     m = sim.model
@@ -107,13 +107,13 @@ def run_cosim(out_dir: Path):
 def cosim_checks(rec) -> list[tuple[str, float, float, bool]]:
     """Blade 1 of the co-simulation against rigid strip theory at the same winds (the FMU's defaults: precone
     7 deg, shadow 0.3; pitch from the controller, about 0)."""
-    from blade_sim.loads import OUTPUT_NAMES
+    from blade_sim.model.signals import OUTPUT_NAMES
 
     from viewers.cli import model_of_recording
 
     sc, model = model_of_recording(rec.info)
     from blade_sim.simulate import Simulator
-    from blade_sim.equations import Inputs
+    from blade_sim.model import Inputs
 
     u = rec.batch.inputs[0]
     sim = Simulator(model, Inputs(*[float(x) for x in u[:9]]), induced="fixed")

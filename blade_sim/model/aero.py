@@ -4,7 +4,7 @@ Inputs per section (SI): U_T, U_P the air velocity relative to the section along
 meets the blade from its direction of motion, Eq. 19's cos(phi_i) = -U_T / U), the same at zero deflection
 (U_T0, U_P0, the rigid blade), the elastic twist phi, the total pitch theta_G = theta_GS + theta_G0(x) as
 sin/cos, the semichord b and the aerodynamic-centre offset x_A (ahead of the elastic axis). ``strip`` is the one
-definition (the equations of motion compile it); ``strip_loads`` is its convenience form.
+definition (compiled into the equations of motion); ``strip_loads`` is its convenience form on arrays.
 
 With alpha_e = theta_G + phi + phi_i small, sin(alpha_e) replaces alpha_e (the paper's statement after Eq. 19), so
 the lift L = rho a b U^2 sin(alpha_e) and its components need no square root:
@@ -26,6 +26,8 @@ import math
 
 import numpy as np
 
+from .jit import kernel, plain
+
 __all__ = ["strip", "strip_loads", "angle_of_attack", "ALPHA_LINEAR"]
 
 # NACA 230xx sections (Mod-0) stall near 14-16 deg at full-scale Reynolds numbers (Abbott & von Doenhoff,
@@ -33,6 +35,7 @@ __all__ = ["strip", "strip_loads", "angle_of_attack", "ALPHA_LINEAR"]
 ALPHA_LINEAR = math.radians(10.0)
 
 
+@kernel
 def strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl):
     """The section loads of the module docstring, written about the rigid blade (U = U0 + dU) so that ``nl``
     selects their quadratic part: every product P(U) = P0 + P1(dU) + nl P2(dU, dU). kL = rho a b, kD = rho b Cd0;
@@ -54,7 +57,7 @@ def strip_loads(UT, UP, UT0, UP0, phi, s_th, c_th, b, x_A, rho, a, cd0):
     """Aerodynamic loads per length (N/m, N m/m): p_y (along e_y), p_z (along e_z), q_x (about e_x) at the air
     velocities U_T, U_P of a section whose rigid-blade velocities are U_T0, U_P0 (see the module docstring).
     All arguments broadcast."""
-    return strip(UT0, UP0, UT - UT0, UP - UP0, phi, s_th, c_th, rho * a * b, rho * b * cd0, x_A, 1.0)
+    return plain(strip)(UT0, UP0, UT - UT0, UP - UP0, phi, s_th, c_th, rho * a * b, rho * b * cd0, x_A, 1.0)
 
 
 def angle_of_attack(UT, UP, theta, phi=0.0):

@@ -1,0 +1,374 @@
+"""The integrators of the model's equations, on the one right-hand side of ``blade_sim.model.kernel``.
+
+- ``rk4``: the classical 4th-order Runge-Kutta method in psi, fixed steps, inputs held over a call (zero-order
+  hold), outputs every n_out steps and a divergence check: the time-domain simulator and the periodic solution.
+- ``rk4_fundamental``: RK4 of an orbit together with the columns of the fundamental matrix of the linear (Eq. 26)
+  or linearized (Eq. 32) system: the independent reference for the monodromy matrices.
+- ``magnus_linear``, ``magnus_linearized``: fourth-order Magnus steps (exponentials of the Gauss-point Jacobians,
+  exact for constant coefficients, so the 29.6/rev torsion needs no small steps) on a ``mesh`` of one revolution.
+
+All are compiled kernels (``blade_sim.model.jit``); psi in rad, t in s, states in the model's coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .model.jit import kernel
+from .model.kernel import rhs, rhs_jac
+from .model.outputs import outputs
+from .model.signals import Input
+
+__all__ = ["DIVERGENCE_LIMIT", "rk4", "step_outputs", "outputs_at", "rk4_fundamental", "mesh", "expm",
+           "magnus_linear", "magnus_linearized", "GAUSS_NODES"]
+
+DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
+
+
+@kernel
+def rk4(psi, t, q, h, n, u, nl, kd, n_out, out):
+    """n RK4 steps of size h (rad); outputs every n_out steps into out (rows). Returns (psi, t, q, rows, status)
+    with status = -1 when all went well, else the index of the first coordinate that left DIVERGENCE_LIMIT."""
+    Om = kd.Omega
+    dt = h / Om
+    rows = 0
+    status = -1
+    uk = u.copy()
+    acc = np.empty(q.shape[0])
+    k = q
+    for i in range(n):
+        # the four stages through one call of the kernel (compiled: one inlined copy of it, a quarter of the
+        # compilation time); acc = k1 + 2 k2 + 2 k3 + k4 summed in that order
+        for s in range(4):
+            if s == 0:
+                ps = psi
+                qs = q
+                uk[Input.t] = t
+            elif s == 3:
+                ps = psi + h
+                qs = q + h * k
+                uk[Input.t] = t + dt
+            else:
+                ps = psi + 0.5 * h
+                qs = q + 0.5 * h * k
+                uk[Input.t] = t + 0.5 * dt
+            k = rhs(ps, qs, uk, nl, kd)
+            if s == 0:
+                acc[:] = k
+            elif s == 3:
+                acc += k
+            else:
+                acc += 2.0 * k
+        q = q + (h / 6.0) * acc
+        psi = psi + h
+        t = t + dt
+        bad = -1
+        for j in range(q.shape[0] // 2):
+            if not (abs(q[j]) < DIVERGENCE_LIMIT):
+                bad = j
+                break
+        if bad >= 0:
+            status = bad
+            break
+        if n_out > 0 and (i + 1) % n_out == 0 and rows < out.shape[0]:
+            qd = rhs(psi, q, uk, nl, kd)
+            o = outputs(psi, q, qd, uk, nl, kd)
+            no = o.shape[0]
+            out[rows, :no] = o
+            if out.shape[1] >= no + 1 + q.shape[0]:  # wide rows also hold the azimuth and the state
+                out[rows, no] = psi
+                out[rows, no + 1:no + 1 + q.shape[0]] = q
+            rows += 1
+    return psi, t, q, rows, status
+
+
+@kernel
+def step_outputs(state, h, n, u, nl, kd, out_row):
+    """n RK4 steps (as rk4) of the state [t, psi, q] in place and the outputs at the end state with the end time's
+    inputs into out_row, in one call (one dispatch per co-simulation step). Returns the status of rk4."""
+    psi, t, q, rows, status = rk4(state[1], state[0], state[2:], h, n, u, nl, kd, n, out_row.reshape(1, -1))
+    state[0] = t
+    state[1] = psi
+    state[2:] = q
+    return status
+
+
+@kernel
+def outputs_at(state, u, nl, kd, out_row):
+    """The outputs of the state [t, psi, q] with the inputs u at its time into out_row (q' from the equations)."""
+    uk = u.copy()
+    uk[Input.t] = state[0]
+    q = state[2:]
+    qd = rhs(state[1], q, uk, nl, kd)
+    out_row[:] = outputs(state[1], q, qd, uk, nl, kd)
+
+
+@kernel
+def rk4_fundamental(psi0, t0, h, n, u, kd, q0, linearized, P, orbit):
+    """RK4 over n steps of size h (rad) of the periodic-orbit state qt (the linear system Eq. 25, from q0) and the
+    columns of P with P' = A(psi) P: A = L(psi) (Eq. 26) when linearized == 0, A = L + dN/dq(qt) (Eq. 32) when 1.
+    When ``orbit`` has rows (2n + 1 states at psi0 + k h / 2), the orbit is taken from it instead of integrated
+    (a recorded trajectory).
+    Because F is an exact quadratic polynomial, A p = F_lin(qt + p) - F_lin(qt) for the linear system and
+    A p = (F(qt + p) - F(qt - p)) / 2 for the linearized one, exactly, for any size of p. Also returns
+    int_0^{n h} tr A dpsi by the trapezoid rule on the step starts (spectrally accurate for a smooth periodic A).
+    Returns (qt_end, P_end, trace_integral)."""
+    ns = q0.shape[0]
+    m = P.shape[1]
+    qt = q0.copy()
+    Pc = P.copy()
+    uk = u.copy()
+    Om = kd.Omega
+    dt = h / Om
+    trace = 0.0
+    e = np.zeros(ns)
+    half = ns // 2
+    for step in range(n):
+        psi = psi0 + step * h
+        t = t0 + step * dt
+        # trace of A at the step start: only the rate block of q' = [x', x''] contributes
+        uk[Input.t] = t
+        if orbit.shape[0] > 0:
+            qt = orbit[2 * step].copy()
+        tr = 0.0
+        for i in range(half, ns):
+            e[:] = 0.0
+            e[i] = 1.0
+            if linearized:
+                tr += 0.5 * (rhs(psi, qt + e, uk, 1.0, kd)[i] - rhs(psi, qt - e, uk, 1.0, kd)[i])
+            else:
+                tr += rhs(psi, qt + e, uk, 0.0, kd)[i] - rhs(psi, qt, uk, 0.0, kd)[i]
+        trace += tr * h
+        # RK4 stages of the pair (qt, P)
+        kq = np.empty((4, ns))
+        kP = np.empty((4, ns, m))
+        for s in range(4):
+            c = 0.0 if s == 0 else (0.5 if s < 3 else 1.0)
+            ps = psi + c * h
+            uk[Input.t] = t + c * dt
+            if s == 0:
+                qs = qt
+                Ps = Pc
+            else:
+                qs = qt + c * h * kq[s - 1]
+                Ps = Pc + c * h * kP[s - 1]
+            if orbit.shape[0] > 0:
+                qs = orbit[2 * step + (0 if s == 0 else (1 if s < 3 else 2))].copy()
+            f0 = rhs(ps, qs, uk, 0.0, kd)
+            kq[s] = f0
+            for j in range(m):
+                pj = Ps[:, j].copy()
+                if linearized:
+                    kP[s, :, j] = 0.5 * (rhs(ps, qs + pj, uk, 1.0, kd) - rhs(ps, qs - pj, uk, 1.0, kd))
+                else:
+                    kP[s, :, j] = rhs(ps, qs + pj, uk, 0.0, kd) - f0
+        qt = qt + (h / 6.0) * (kq[0] + 2.0 * kq[1] + 2.0 * kq[2] + kq[3])
+        if orbit.shape[0] > 0:
+            qt = orbit[2 * step + 2].copy()
+        Pc = Pc + (h / 6.0) * (kP[0] + 2.0 * kP[1] + 2.0 * kP[2] + kP[3])
+    return qt, Pc, trace
+
+
+
+# --- Magnus steps: the monodromy matrices of the linear and linearized systems with few, exact-exponential steps
+
+def mesh(psi0: float, n_steps: int, kd) -> np.ndarray:
+    """Step boundaries over [psi0, psi0 + 2 pi]: with a tower shadow, breakpoints at its edges +-psi_w (where the
+    wind is only once differentiable) and steps three times finer inside the sector; uniform otherwise."""
+    two_pi = 2.0 * math.pi
+    if kd.shadow_amplitude == 0.0:
+        return psi0 + two_pi * np.arange(n_steps + 1) / n_steps
+    w = float(kd.shadow_half_width)
+    frac = min(0.75, 3.0 * 2.0 * w / (3.0 * 2.0 * w + two_pi - 2.0 * w))  # share of the steps inside the sector
+    n_in = max(2, int(round(frac * n_steps)))
+    n_out = max(2, n_steps - n_in)
+    pts = [psi0, psi0 + two_pi]
+    for c in (-w, w):
+        x = c + two_pi * math.ceil((psi0 - c) / two_pi)
+        if psi0 + 1e-12 < x < psi0 + two_pi - 1e-12:
+            pts.append(x)
+    pts.sort()
+    out = [pts[0]]
+    for a, b in zip(pts[:-1], pts[1:]):
+        mid = 0.5 * (a + b)
+        inside = abs(math.atan2(math.sin(mid), math.cos(mid))) < w
+        hmax = 2.0 * w / n_in if inside else (two_pi - 2.0 * w) / n_out
+        k = max(1, math.ceil((b - a) / hmax - 1e-9))
+        out += list(a + (b - a) * np.arange(1, k + 1) / k)
+    return np.array(out)
+
+
+@kernel(inline=False)
+def _mm(A, B):
+    """A @ B for small dense matrices (loops: no BLAS call overhead for a 6 x 6 in the compiled integrator)."""
+    n, m, p = A.shape[0], A.shape[1], B.shape[1]
+    C = np.zeros((n, p))
+    for i in range(n):
+        for k in range(m):
+            a = A[i, k]
+            if a != 0.0:
+                for j in range(p):
+                    C[i, j] += a * B[k, j]
+    return C
+
+
+@kernel(inline=False)
+def expm(M):
+    """exp(M) of a small dense matrix: diagonal balancing by powers of 2, scaling and squaring, and the Taylor
+    polynomial of degree 12 for ||X||_1 <= 1/2 (truncation below 2e-14 of ||exp(X)||) in Paterson-Stockmeyer form
+    (six products)."""
+    n = M.shape[0]
+    d = np.ones(n)
+    X = M.copy()
+    for _ in range(3):  # balance row and column norms (Parlett-Reinsch, powers of 2: no rounding)
+        for i in range(n):
+            c = 0.0
+            r = 0.0
+            for j in range(n):
+                if j != i:
+                    c += abs(X[j, i])
+                    r += abs(X[i, j])
+            if c > 0.0 and r > 0.0:
+                f = 1.0
+                while c < r / 4.0:
+                    c *= 2.0
+                    r /= 2.0
+                    f *= 2.0
+                while c > r * 4.0:
+                    c /= 2.0
+                    r *= 2.0
+                    f /= 2.0
+                if f != 1.0:
+                    d[i] *= f
+                    for j in range(n):
+                        X[i, j] /= f
+                        X[j, i] *= f
+    nrm = 0.0
+    for j in range(n):
+        c = 0.0
+        for i in range(n):
+            c += abs(X[i, j])
+        nrm = max(nrm, c)
+    s = 0
+    while nrm > 0.5:
+        nrm *= 0.5
+        s += 1
+    X *= 0.5 ** s
+    X2 = _mm(X, X)
+    X3 = _mm(X2, X)
+    X4 = _mm(X3, X)
+    I = np.eye(n)
+    f = np.empty(13)  # 1 / k!
+    f[0] = 1.0
+    for k in range(1, 13):
+        f[k] = f[k - 1] / k
+    E = f[12] * I  # sum_k X^k / k! = B0 + X4 (B1 + X4 (B2 + X4 B3)), B_j = sum_i f[4j + i] X^i, B3 = f[12] I
+    for j in range(2, -1, -1):
+        E = f[4 * j] * I + f[4 * j + 1] * X + f[4 * j + 2] * X2 + f[4 * j + 3] * X3 + _mm(X4, E)
+    for _ in range(s):
+        E = _mm(E, E)
+    for i in range(n):  # undo the balancing: exp(M) = D exp(D^-1 M D) D^-1
+        for j in range(n):
+            E[i, j] *= d[i] / d[j]
+    return E
+
+
+_C1 = 0.5 - math.sqrt(3.0) / 6.0  # Gauss-Legendre nodes on [0, 1]
+_C2 = 0.5 + math.sqrt(3.0) / 6.0
+GAUSS_NODES = (_C1, _C2)
+
+
+@kernel
+def _omega(A1, A2, tau, h):
+    """Fourth-order Magnus exponent over [0, tau] of A(s) linear through A1 = A(c1 h), A2 = A(c2 h): with
+    A(s) = a + b s, Omega = a tau + b tau^2 / 2 - tau^3 / 12 [a, b] (tau = h: the classical two-point Gauss form)."""
+    a, b, c = _linear_parts(A1, A2, h)
+    return _omega_of(a, b, c, tau)
+
+
+@kernel
+def _linear_parts(A1, A2, h):
+    """a, b of A(s) = a + b s through the Gauss points, and their commutator [a, b]."""
+    b = (A2 - A1) / ((_C2 - _C1) * h)
+    a = A1 - _C1 * h * b
+    return a, b, _mm(a, b) - _mm(b, a)
+
+
+@kernel
+def _omega_of(a, b, c, tau):
+    return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * c
+
+
+@kernel
+def magnus_linear(mesh, t0, u, kd):
+    """One revolution of the linear system q' = Z + L q (Eq. 25) in the augmented form y = [q, 1], y' = [[L, Z],
+    [0, 0]] y, by fourth-order Magnus steps on the mesh. Returns the augmented monodromy (n + 1, n + 1) (Phi of
+    Eq. 26 and the forced response from rest q_p(2 pi) in its last column), the propagators of every step from its
+    start to its two Gauss points and to its end, (steps, 3, n + 1, n + 1), and int tr L dpsi (Gauss rule)."""
+    n = 6 * kd.n_modes
+    Om = kd.Omega
+    ns = mesh.shape[0] - 1
+    M = np.eye(n + 1)
+    sub = np.empty((ns, 3, n + 1, n + 1))
+    A1 = np.zeros((n + 1, n + 1))
+    A2 = np.zeros((n + 1, n + 1))
+    L = np.empty((n, n))
+    zero = np.zeros(n)
+    uk = u.copy()
+    trace = 0.0
+    for k in range(ns):
+        a = mesh[k]
+        h = mesh[k + 1] - a
+        for g in range(2):
+            ps = a + (_C1 if g == 0 else _C2) * h
+            uk[Input.t] = t0 + (ps - mesh[0]) / Om
+            z = rhs_jac(ps, zero, uk, 0.0, kd, L)
+            A = A1 if g == 0 else A2
+            for i in range(n):
+                A[i, n] = z[i]
+                trace += 0.5 * h * L[i, i]
+                for j in range(n):
+                    A[i, j] = L[i, j]
+        a_, b_, c_ = _linear_parts(A1, A2, h)
+        sub[k, 0] = expm(_omega_of(a_, b_, c_, _C1 * h))
+        sub[k, 1] = expm(_omega_of(a_, b_, c_, _C2 * h))
+        sub[k, 2] = expm(_omega_of(a_, b_, c_, h))
+        M = _mm(sub[k, 2], M)
+    return M, sub, trace
+
+
+@kernel
+def magnus_linearized(mesh, t0, u, kd, y0, sub, orbit):
+    """One revolution of the system linearized about the periodic orbit (Eqs. 30-34), A = L + dN/dq(q*(psi)), by
+    fourth-order Magnus steps on the mesh. The orbit at the Gauss points comes from the linear system's step
+    propagators ``sub`` applied to the augmented state y0 = [q0, 1] (Eq. 29's orbit), or, when ``orbit`` has rows,
+    from it ((steps, 2, n): a recorded trajectory at the Gauss points). Returns Phi (n, n), int tr A dpsi, and
+    the orbit's states at the step starts (steps, n) when it was integrated."""
+    n = 6 * kd.n_modes
+    Om = kd.Omega
+    ns = mesh.shape[0] - 1
+    Phi = np.eye(n)
+    A1 = np.empty((n, n))
+    A2 = np.empty((n, n))
+    uk = u.copy()
+    trace = 0.0
+    y = y0.copy()
+    starts = np.empty((ns, n))
+    given = orbit.shape[0] > 0
+    for k in range(ns):
+        a = mesh[k]
+        h = mesh[k + 1] - a
+        starts[k] = y[:n]
+        for g in range(2):
+            ps = a + (_C1 if g == 0 else _C2) * h
+            uk[Input.t] = t0 + (ps - mesh[0]) / Om
+            qg = orbit[k, g].copy() if given else np.dot(sub[k, g], y)[:n]
+            rhs_jac(ps, qg, uk, 1.0, kd, A1 if g == 0 else A2)
+        for i in range(n):
+            trace += 0.5 * h * (A1[i, i] + A2[i, i])
+        Phi = _mm(expm(_omega(A1, A2, h, h)), Phi)
+        if not given:
+            y = np.dot(sub[k, 2], y)
+    return Phi, trace, starts

@@ -1,0 +1,73 @@
+"""One decorator for the compiled kernels: numba's ``njit`` where numba is installed, the plain function elsewhere.
+
+``kernel`` compiles with numba's on-disk cache and inlines the function into compiled callers (a call boundary
+would pay reference counting on every array of the kernel data). ``plain`` gives the same function as pure Python
+with every kernel it calls replaced by its plain version (``use_numba = false`` in the FMU, and the check of the
+compiled code against Python). ``entry_point`` skips numba's type resolution on hot calls from Python.
+"""
+
+from __future__ import annotations
+
+import types
+
+try:
+    import numba
+    from numba.core.registry import CPUDispatcher
+except ImportError:  # pragma: no cover - hosts without numba run the plain functions
+    numba = None
+    CPUDispatcher = ()
+
+__all__ = ["kernel", "plain", "entry_point", "BACKEND"]
+
+BACKEND = "numba" if numba is not None else "python"
+
+
+def kernel(f=None, *, inline: bool = True):
+    """Compile f with numba (cached; inlined into compiled callers unless ``inline`` is False, for large helpers
+    called from several places), or return it unchanged without numba. Use as ``@kernel`` or
+    ``@kernel(inline=False)``."""
+    if f is None:
+        return lambda g: kernel(g, inline=inline)
+    if numba is None:
+        return f
+    return numba.njit(cache=True, inline="always" if inline else "never")(f)
+
+
+_PLAIN: dict = {}
+
+
+def plain(f):
+    """f as pure Python: the original function of a kernel, its global kernels replaced by their plain versions."""
+    if not isinstance(f, CPUDispatcher):
+        return f
+    key = id(f)
+    if key in _PLAIN:
+        return _PLAIN[key][1]
+    py = f.py_func
+    g = dict(py.__globals__)
+    out = types.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    out.__doc__ = py.__doc__
+    _PLAIN[key] = (f, out)  # keep f alive so that its id stays unique
+    for name in _global_names(py.__code__):
+        if isinstance(g.get(name), CPUDispatcher):
+            g[name] = plain(g[name])
+    return out
+
+
+def _global_names(code) -> set:
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            names |= _global_names(c)
+    return names
+
+
+def entry_point(f, args):
+    """The compiled entry point of kernel f for the types of ``args`` (the caller must always pass the same types),
+    or f itself without numba. Calling it skips the dispatcher's typing of the arguments."""
+    if numba is None or not isinstance(f, CPUDispatcher):
+        return f
+    try:
+        return f.compile(tuple(numba.typeof(a) for a in args))
+    except Exception:  # pragma: no cover - any numba API difference: the plain dispatcher
+        return f

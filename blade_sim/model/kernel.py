@@ -1,0 +1,226 @@
+"""The right-hand side q' = Z(psi) + L(psi) q + N(q, psi) of the coupled flap-lag-torsion equations (the paper's Eq. 23),
+its exact Jacobian, and the outputs' generalized forces: the one compiled home of the model's equations.
+
+Degrees of freedom (Eq. 22): w = l eta_i(x) g_i, v = -l gamma_i(x) h_i, phi = phi_i(x) f_i with the uncoupled rotating
+modes of ``blade_sim.modes`` (tip value 1; ``blade_sim.model.kinematics``): g is the tip flap deflection / l
+(downwind positive), h the tip lag deflection / l (positive against the rotation), f the tip elastic twist (rad, nose up, i.e. raising the angle of
+attack). The state is q = [g (N), h (N), f (N), g', h', f'] with ' = d/dpsi, psi = Omega t.
+
+Each generalized equation is the virtual work of the blade's loads on one mode, divided by M_b Omega^2 l^2, so
+M_bar x'' = F(x, x', psi) with M_bar = diag(int m eta^2 dx / M_b, int m gamma^2 dx / M_b, int m k_m^2 phi^2 dx /
+(M_b l^2)). The terms, with the loads of the paper's Eqs. 1-21 (blade frame e_x, e_y, e_z of
+``blade_sim.model.frames``):
+
+Linear, precomputed on the modal grid (exact integrals):
+  S1  elastic + centrifugal stiffness of the zero-twist modes: M_bar omega_bar^2 (modal frequencies / Omega);
+  S2  built-in twist and pitch in the bending stiffness (Eqs. 2-3): EI_yy = EI3 + (EI2 - EI3) sin^2 theta,
+      EI_zz = EI2 - (EI2 - EI3) sin^2 theta, EI_yz = (EI2 - EI3) sin theta cos theta, theta = theta_GS + theta_G0(x)
+      (EI2 = EI_lag, EI3 = EI_flap), the difference to the modes' operator as a coupled stiffness;
+  S3  propeller moment: q_x = -m (k_m2^2 - k_m1^2) Omega^2 cos^2 beta_p (phi cos 2 theta + sin 2 theta / 2), the
+      difference of its stiffness to the modes' (theta = 0) and its forcing;
+  I1  Coriolis of the preconed blade: p_y = +2 m Omega sin(bp) w_dot, p_z = -2 m Omega sin(bp) v_dot (skew);
+  I2  centrifugal precone relief: p_z = -m Omega^2 (e1 + x cos bp) sin bp (forcing);
+  G1  gravity m g X: p_y = -m g sin psi, p_z = -m g cos psi sin bp, and its axial part in the tension,
+      T_g = g cos psi cos bp int_x^l m ds, a periodic stiffness int T_g (w' dw' + v' dv');
+  H1  hub (tower-top) acceleration a_fa (along Z), a_ss (along Y): p = -m a_hub and its axial part in the tension
+      (same forms as gravity); the hub velocity enters the air velocity;
+  D1  viscous structural damping 2 zeta_i omega_i per mode (zero by default, as in the paper).
+Nonlinear (quadratic in bending), precomputed tensors:
+  C1  Coriolis of the foreshortening u_dot = -int_0^x (v'v_dot' + w'w_dot') ds in the lag load, p_y = -2 m Omega
+      cos(bp) u_dot, and C2 the Coriolis axial force 2 m Omega cos(bp) v_dot in the tension, T_c = 2 Omega cos bp
+      int_x^l m v_dot ds, acting on int T_c (w' dw' + v' dv'). C1 and C2 together do no work (tested).
+Aerodynamic (Eqs. 15-21), by spanwise Gauss quadrature of ``blade_sim.model.aero.strip`` at every evaluation:
+  A1  U_T = V_y - Omega r - v_dot + Omega sin(bp) w - v' V_x, U_P = V_z - w_dot - Omega sin(bp) v - w' V_x, with
+      r = e1 + x cos bp, V the wind (shear, shadow, inclination, gusts) plus the induced velocity -nu along the shaft
+      minus the hub velocity, in the blade frame. These are the velocity components along the deformed e'_y, e'_z to
+      first order in the slopes; the products of slopes with elastic velocities (v' Omega v, u_dot, ...) are third
+      order in the loads and dropped.
+  A2  lift, drag in the lag force with the rigid rotor's f2, and the x_A moment, quadratic in the elastic state, phi
+      linear only (``blade_sim.model.aero``).
+Dropped (order eps^3 or the paper's assumptions): nonlinear structural (Mil'-type) terms, products of phi with any
+DOF, the cubic tension terms (u in the centrifugal tension, w sin bp), rotary inertia in bending (k_m^2/l^2 ~ eps^2
+times bending), drag in the flap force, aerodynamic axial forces, unsteady and apparent-mass aerodynamics, the
+tension-centre offset x_II (Eqs. 2, 3, 5; it enters only the moment-curvature root moments of the outputs).
+
+Every term is at most quadratic in q, so F is an exact quadratic polynomial: Z = F(0), L q = (F(q) - F(-q))/2 and
+the Jacobian of N follows from F by exact central differences (``rhs_jac``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .aero import strip
+from .inflow import air_velocity, wind_at
+from .jit import kernel
+from .kinematics import elastic_velocity, field_acceleration, section_motion
+from .signals import Input
+
+__all__ = ["rhs", "rhs_jac", "section_loads_setup"]
+
+
+@kernel
+def structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd):
+    """Generalized structural, inertial, gravity and hub forces (3N,) from the precomputed matrices (S1-S3, I1-I2,
+    G1, H1, D1, and C1-C2 times nl); c2t, s2t: cos, sin of 2 theta_GS; ax, ay, az: ``field_acceleration``."""
+    n3 = x.shape[0]
+    F = np.empty(n3)
+    cm = c2t - 1.0
+    for i in range(n3):
+        acc = kd.F0[i] + c2t * kd.Fc[i] + s2t * kd.Fs[i] + ay * kd.Fay[i] + az * kd.Faz[i]
+        for j in range(n3):
+            acc -= (kd.K0[i, j] + cm * kd.Kc[i, j] + s2t * kd.Ks[i, j] + ax * kd.KT[i, j]) * x[j] \
+                + kd.G[i, j] * xd[j]
+            if nl != 0.0:
+                cj = 0.0
+                for k in range(n3):
+                    cj += kd.Ccor[i, j, k] * xd[k]
+                acc += nl * cj * x[j]
+        F[i] = acc
+    return F
+
+
+@kernel
+def structural_jacobian(x, xd, c2t, s2t, ax, nl, kd, Ja):
+    """d/d(x, x') of ``structural_forces`` into Ja (3N, 6N): -K(theta_GS, a_x) + nl C x' and -G + nl C x."""
+    n3 = x.shape[0]
+    cm = c2t - 1.0
+    for i in range(n3):
+        for j in range(n3):
+            kx = -(kd.K0[i, j] + cm * kd.Kc[i, j] + s2t * kd.Ks[i, j] + ax * kd.KT[i, j])
+            gx = -kd.G[i, j]
+            if nl != 0.0:
+                for k in range(n3):
+                    kx += nl * kd.Ccor[i, j, k] * xd[k]  # d/dx_j of C_ijk x_j x'_k
+                    gx += nl * kd.Ccor[i, k, j] * x[k]   # d/dx'_j of C_ikj x_k x'_j
+            Ja[i, j] = kx
+            Ja[i, n3 + j] = gx
+
+
+@kernel
+def section_loads_setup(psi, u, kd):
+    """What the strip loads of one azimuth share: the wind (``wind_at``), cos psi, the shear exponent, sin, cos of
+    the collective pitch and sin of the precone."""
+    th = u[Input.theta_GS]
+    return (wind_at(psi, u, kd), math.cos(psi), u[Input.shear_exponent], math.sin(th), math.cos(th),
+            math.sin(kd.precone))
+
+
+@kernel
+def section_aero(q, p, kd, setup):
+    """The arguments of ``strip`` at aerodynamic point p of state q (A1): U_T0, U_P0, dU_T, dU_P, phi, sin and cos of
+    the total pitch, kL = rho a b, kD = rho Cd0 b, x_A; and the radius r and the axial air velocity V_x."""
+    wind, cp, alpha, sth, cth, sb = setup
+    r = kd.ra[p]
+    Vx, UT0, UP0 = air_velocity(r, cp, alpha, wind, kd)
+    w, dw, wdot, v, dv, vdot, ph = section_motion(q, p, kd)
+    dUT, dUP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, sb)
+    s_th = sth * kd.ctw[p] + cth * kd.stw[p]  # sin(theta_GS + theta0), cos(...)
+    c_th = cth * kd.ctw[p] - sth * kd.stw[p]
+    ba = kd.ba[p]
+    return UT0, UP0, dUT, dUP, ph, s_th, c_th, (kd.rho * kd.lift_slope) * ba, (kd.rho * kd.Cd0) * ba, kd.xA[p], r, Vx
+
+
+@kernel
+def _project(F, k, py, pz, qx, p, kd):
+    """Add the virtual work of the section loads p_y, p_z, q_x at aerodynamic point p on the modes to column k of
+    F (the Gauss weight and the normalization included)."""
+    N = kd.n_modes
+    l = kd.length
+    wp = kd.wa[p] / kd.force_scale
+    for j in range(N):
+        F[j, k] += l * wp * pz * kd.eta[j, p]
+        F[N + j, k] -= l * wp * py * kd.gam[j, p]
+        F[2 * N + j, k] += wp * qx * kd.phs[j, p]
+
+
+@kernel
+def aero_forces(psi, q, u, nl, kd, J, jac):
+    """The generalized aerodynamic forces (3N,) at q (A1-A2), and when ``jac`` their Jacobian d/dq added into J.
+
+    The section loads are quadratic in (dU_T, dU_P) and linear in phi (``strip``), so their gradient is exact by
+    central differences of ``strip`` with unit steps (forward ones for the affine linear loads, nl = 0); dU_T, dU_P,
+    phi are linear in q, so their derivative along state k is their value at the unit state e_k."""
+    n = q.shape[0]
+    setup = section_loads_setup(psi, u, kd)
+    F = np.zeros((n // 2, 1))
+    e = np.zeros(n)
+    for p in range(kd.xa.shape[0]):
+        UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, _, Vx = section_aero(q, p, kd, setup)
+        py, pz, qx = strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+        _project(F, 0, py, pz, qx, p, kd)
+        if not jac:
+            continue
+        a1, a2, a3 = strip(UT0, UP0, dUT + 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+        if nl != 0.0:
+            b1, b2, b3 = strip(UT0, UP0, dUT - 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+            gT1, gT2, gT3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        else:  # the linear loads are affine: the forward difference is exact
+            gT1, gT2, gT3 = a1 - py, a2 - pz, a3 - qx
+        a1, a2, a3 = strip(UT0, UP0, dUT, dUP + 1.0, ph, s_th, c_th, kL, kD, xA, nl)
+        if nl != 0.0:
+            b1, b2, b3 = strip(UT0, UP0, dUT, dUP - 1.0, ph, s_th, c_th, kL, kD, xA, nl)
+            gP1, gP2, gP3 = 0.5 * (a1 - b1), 0.5 * (a2 - b2), 0.5 * (a3 - b3)
+        else:
+            gP1, gP2, gP3 = a1 - py, a2 - pz, a3 - qx
+        a1, a2, a3 = strip(UT0, UP0, dUT, dUP, ph + 1.0, s_th, c_th, kL, kD, xA, nl)
+        gF1, gF2, gF3 = a1 - py, a2 - pz, a3 - qx
+        for k in range(n):
+            e[k] = 1.0
+            w, dw, wdot, v, dv, vdot, cF = section_motion(e, p, kd)
+            cT, cP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, setup[5])
+            e[k] = 0.0
+            if cT != 0.0 or cP != 0.0 or cF != 0.0:
+                _project(J, k, gT1 * cT + gP1 * cP + gF1 * cF, gT2 * cT + gP2 * cP + gF2 * cF,
+                         gT3 * cT + gP3 * cP + gF3 * cF, p, kd)
+    return F[:, 0]
+
+
+@kernel
+def _forces(psi, q, u, nl, kd, Ja, jac):
+    """The generalized forces F (3N,) of state q, and when ``jac`` their Jacobian into Ja (3N, 6N)."""
+    n3 = q.shape[0] // 2
+    c2t = math.cos(2.0 * u[Input.theta_GS])
+    s2t = math.sin(2.0 * u[Input.theta_GS])
+    ax, ay, az = field_acceleration(psi, u, kd)
+    x = q[:n3]
+    xd = q[n3:]
+    F = structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
+    if jac:
+        structural_jacobian(x, xd, c2t, s2t, ax, nl, kd, Ja)
+    if kd.aero:
+        F = F + aero_forces(psi, q, u, nl, kd, Ja, jac)
+    return F
+
+
+@kernel
+def rhs(psi, q, u, nl, kd):
+    """q' = F(x, x', psi) for the state q and the input vector u (``Input``); ``nl`` = 1.0 keeps the quadratic
+    terms, 0.0 drops them (the linear system)."""
+    n3 = q.shape[0] // 2
+    F = _forces(psi, q, u, nl, kd, np.empty((0, 0)), False)
+    out = np.empty(2 * n3)
+    for i in range(n3):
+        out[i] = q[n3 + i]
+        out[n3 + i] = kd.Minv[i] * F[i]
+    return out
+
+
+@kernel
+def rhs_jac(psi, q, u, nl, kd, J):
+    """q' as ``rhs``, and its exact Jacobian d(q')/dq (6N x 6N) into J: L(psi) when nl = 0, L + dN/dq(q) when nl = 1
+    (Eqs. 26 and 32)."""
+    n = q.shape[0]
+    n3 = n // 2
+    Ja = np.zeros((n3, n))
+    F = _forces(psi, q, u, nl, kd, Ja, True)
+    out = np.empty(n)
+    for i in range(n3):
+        out[i] = q[n3 + i]
+        out[n3 + i] = kd.Minv[i] * F[i]
+        for k in range(n):
+            J[i, k] = 1.0 if k == n3 + i else 0.0
+            J[n3 + i, k] = kd.Minv[i] * Ja[i, k]
+    return out
