@@ -6,6 +6,9 @@ are its outputs (``blade_sim.loads.OUTPUT_NAMES``), computed from the current st
 read, so that the root loads respond to the hub acceleration at once (direct feedthrough, declared in the model
 structure). The full numeric state (time, azimuth, modal state) is saved and restored by get/set FMU state.
 
+The start values of the parameters and inputs and the default experiment are ``defaults.toml`` beside this file
+(``fmu/defaults.toml``; in the FMU, in its resources folder).
+
 Errors never raise out of a setter (pythonfmu turns that into fmi2Fatal): a bad value is logged and the next
 doStep returns fmi2Discard with the reason; a step that would diverge returns fmi2Discard too.
 
@@ -155,10 +158,10 @@ from pythonfmu.default_experiment import DefaultExperiment  # noqa: E402
 import blade_sim  # noqa: E402
 # Everything is imported here, when the host loads the slave: a second FMU instance in the same process reuses
 # these modules even after the first instance's resources folder is gone.
-from blade_sim.equations import KERNEL_BACKEND, Inputs, build_model  # noqa: E402
-from blade_sim.equilibrium import periodic_solution  # noqa: E402
+from blade_sim.model import BACKEND as KERNEL_BACKEND, Inputs, build_model  # noqa: E402
+from blade_sim.periodic import periodic_solution  # noqa: E402
 from blade_sim.errors import InputError  # noqa: E402
-from blade_sim.loads import OUTPUT_NAMES, OUTPUT_UNITS  # noqa: E402
+from blade_sim.model.signals import OUTPUT_NAMES, OUTPUT_UNITS  # noqa: E402
 from blade_sim.scenario import load_scenario, scenario_from_dict, scenario_toml  # noqa: E402
 from blade_sim.simulate import SimulationDiverged, Simulator  # noqa: E402
 
@@ -184,17 +187,21 @@ _DESCR = {
     "azimuth": "blade azimuth, 0 = pointing down, in [0, 2 pi)",
     "aero_power": "aerodynamic power of this blade",
 }
+# the start values of the parameters and inputs and the default experiment (fmu/defaults.toml), read once when the
+# host loads the slave: a second instance reuses them after the first one's resources folder is gone
+_DEFAULTS = tomllib.loads(Path(__file__).resolve().with_name("defaults.toml").read_text(encoding="utf-8"))
+_START = _DEFAULTS["inputs"]
 _STATE_ONLY = {"tip_flap", "tip_lag", "tip_torsion", "azimuth"}  # no direct dependency on the inputs
 _COMPILE_S = 80  # s, the first compilation of the kernels on a host (measured: see the module docstring)
 _INPUTS = (  # name, unit, start, description
-    ("V0", "m/s", 0.10 * 4 * math.pi / 3 * 19.0, "wind speed at hub height"),
-    ("shear_exponent", "1", 0.15, "power-law shear exponent alpha (Eq. 13)"),
-    ("inclination", "rad", 0.0, "wind inclination from the shaft, toward +Y (yaw misalignment)"),
-    ("theta_GS", "rad", 0.0, "collective pitch; positive raises the angle of attack"),
-    ("hub_acc_fa", "m/s2", 0.0, "hub (tower-top) acceleration fore-aft, along Z (downwind)"),
-    ("hub_acc_ss", "m/s2", 0.0, "hub (tower-top) acceleration side-side, along Y"),
-    ("hub_vel_fa", "m/s", 0.0, "hub velocity fore-aft"),
-    ("hub_vel_ss", "m/s", 0.0, "hub velocity side-side"),
+    ("V0", "m/s", _START["V0"], "wind speed at hub height"),
+    ("shear_exponent", "1", _START["shear_exponent"], "power-law shear exponent alpha (Eq. 13)"),
+    ("inclination", "rad", _START["inclination"], "wind inclination from the shaft, toward +Y (yaw misalignment)"),
+    ("theta_GS", "rad", _START["theta_GS"], "collective pitch; positive raises the angle of attack"),
+    ("hub_acc_fa", "m/s2", _START["hub_acc_fa"], "hub (tower-top) acceleration fore-aft, along Z (downwind)"),
+    ("hub_acc_ss", "m/s2", _START["hub_acc_ss"], "hub (tower-top) acceleration side-side, along Y"),
+    ("hub_vel_fa", "m/s", _START["hub_vel_fa"], "hub velocity fore-aft"),
+    ("hub_vel_ss", "m/s", _START["hub_vel_ss"], "hub velocity side-side"),
 )
 _INPUT_NAMES = tuple(n for n, *_ in _INPUTS[:4]) + ("nu",) + tuple(n for n, *_ in _INPUTS[4:])  # Inputs' order
 _VAL_INDEX = {n: i for i, n in enumerate(_INPUT_NAMES)}
@@ -207,21 +214,15 @@ class BladeSim(Fmi2Slave):
     description = ("Aeroelastic flap-lag-torsion wind turbine blade (Mod-0), nonlinear Galerkin equations "
                    "q' = Z + L q + N, RK4 with internal substeps; outputs tip deflections, root and hub loads, power")
     version = blade_sim.__version__
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=6.0, step_size=0.01)
+    default_experiment = DefaultExperiment(start_time=_DEFAULTS["experiment"]["start"],
+                                           stop_time=_DEFAULTS["experiment"]["stop"],
+                                           step_size=_DEFAULTS["experiment"]["step"])
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         _guard_exit(self.resources)
-        self.scenario = ""
-        self.precone_deg = 7.0
-        self.shadow_amplitude = 0.3
-        self.x_A_over_l = 0.001
-        self.n_modes = 1
-        self.max_substep_deg = 1.0
-        self.azimuth_offset_deg = 0.0
-        self.use_numba = True
-        self.induced = "initial"
-        self.recording = ""
+        for name, start in _DEFAULTS["parameters"].items():  # scenario, precone_deg, ..., recording, use_numba
+            setattr(self, name, start)
         self._sink = None
         self._rows = []
         # the inputs in the order of the simulator's input values (blade_sim.equations.Inputs, nu = 0 there)
@@ -513,7 +514,7 @@ class BladeSim(Fmi2Slave):
         if self._sim is not None and "sim" in state:
             import numpy as np
 
-            from blade_sim.equations import Inputs as _I
+            from blade_sim.model import Inputs as _I
 
             v = state["sim_inputs"]
             self._sim.inputs = _I(*v[:9])

@@ -1,4 +1,5 @@
-"""Build BladeSim.fmu: the pythonfmu slave ``fmu/blade_sim_fmu.py`` with the ``blade_sim`` package in its resources.
+"""Build BladeSim.fmu: the pythonfmu slave ``fmu/blade_sim_fmu.py`` with the ``blade_sim`` package and the slave's
+start values (``fmu/defaults.toml``) in its resources.
 
 A host needs a Python 3.11+ with numpy and scipy (and pythonfmu's runtime library, which the FMU carries); numba
 is optional (parameter use_numba, true by default: the kernels are compiled once per machine and build into the
@@ -15,6 +16,7 @@ from pathlib import Path
 __all__ = ["build_fmu", "warm_cache", "SLAVE"]
 
 SLAVE = Path(__file__).with_name("blade_sim_fmu.py")
+DEFAULTS_FILE = Path(__file__).with_name("defaults.toml")  # the slave's start values, beside it in the resources
 
 
 def build_fmu(dest: str | Path = "BladeSim.fmu") -> Path:
@@ -40,7 +42,8 @@ def build_fmu(dest: str | Path = "BladeSim.fmu") -> Path:
         shutil.copytree(pkg, clean[0], ignore=ignore)
         shutil.copytree(Path(viewers.__file__).parent, clean[1], ignore=ignore)
         shutil.copytree(Path(mcap.__file__).parent, clean[2], ignore=ignore)
-        out = FmuBuilder.build_FMU(SLAVE, dest=dest, project_files=clean, canGetAndSetFMUstate=True)
+        out = FmuBuilder.build_FMU(SLAVE, dest=dest, project_files=[*clean, DEFAULTS_FILE],
+                                   canGetAndSetFMUstate=True)
     return Path(out)
 
 

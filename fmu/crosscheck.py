@@ -1,11 +1,12 @@
 """FMI Cross-Check reference files for BladeSim.fmu: BladeSim_in.csv, BladeSim_ref.csv, BladeSim_ref.opt.
 
-The documented case: the default parameters (built-in Mod-0 blade, precone 7 deg, tower shadow A = 0.3,
-x_A/l = 0.001, induced velocity fixed at the start operating point, Eq. 29 start), 3 s (two revolutions) with 10 ms
-communication steps; inputs: wind speed ramping 7.5 -> 9 m/s, collective pitch stepping to -1 deg at 1.5 s, a 2 Hz
-fore-aft hub acceleration of 0.3 m/s^2. The reference comes from blade_sim's Simulator directly (not from the FMU),
-inputs held over each communication step, as fmpy applies the _in.csv rows at the communication points. An importing
-tool re-simulates with the _in.csv inputs and compares its outputs with _ref.csv within the .opt's RelTol.
+The documented case: the FMU's default parameters (``fmu/defaults.toml``: the built-in Mod-0 blade, precone 7 deg,
+tower shadow A = 0.3, x_A/l = 0.001, induced velocity fixed at the start operating point, Eq. 29 start), 3 s (two
+revolutions) with 10 ms communication steps; inputs: wind speed ramping 7.5 -> 9 m/s, collective pitch stepping to
+-1 deg at 1.5 s, a 2 Hz fore-aft hub acceleration of 0.3 m/s^2. The reference comes from blade_sim's Simulator
+directly (not from the FMU), inputs held over each communication step, as fmpy applies the _in.csv rows at the
+communication points. An importing tool re-simulates with the _in.csv inputs and compares its outputs with _ref.csv
+within the .opt's RelTol.
 """
 
 from __future__ import annotations
@@ -31,29 +32,19 @@ def case_inputs(t: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def reference() -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Times, inputs and reference outputs of the documented case, from the Simulator."""
-    from dataclasses import replace
+    """Times, inputs and reference outputs of the documented case, from the Simulator that the FMU runs with its
+    default parameters (``fmu.defaults.default_simulator``)."""
+    from blade_sim.model import Inputs
+    from blade_sim.model.signals import OUTPUT_NAMES
 
-    from blade_sim.equations import Inputs, build_model
-    from blade_sim.equilibrium import periodic_solution
-    from blade_sim.loads import OUTPUT_NAMES
-    from blade_sim.scenario import scenario_from_dict
-    from blade_sim.simulate import Simulator
+    from .defaults import default_simulator
 
     n = int(round((CASE["stop"] - CASE["start"]) / CASE["step"]))
     t = CASE["start"] + CASE["step"] * np.arange(n + 1)
     u = case_inputs(t)
-    sc = scenario_from_dict({"blade": "builtin:mod0"}, "crosscheck")
-    b = sc.blade.with_(precone=math.radians(7.0))
-    m = build_model(b, replace(sc.options, precone=b.precone, shadow_amplitude=0.3, x_A=0.001 * b.length),
-                    sc.turbine)
     inp = lambda k: Inputs(V0=float(u["V0"][k]), theta_GS=float(u["theta_GS"][k]),  # noqa: E731
                            hub_acc_fa=float(u["hub_acc_fa"][k]))
-    sim = Simulator(m, inp(0), induced="initial", t0=CASE["start"])
-    ps = periodic_solution(m, sim.inputs, n_steps=360)
-    st = sim.get_state()
-    st[2:] = ps.q0
-    sim.set_state(st)
+    sim = default_simulator(inp(0), t0=CASE["start"])
     idx = [OUTPUT_NAMES.index(k) for k in REF_OUTPUTS]
     rows = [sim.outputs_with(inp(0)).values[idx]]
     for k in range(n):
