@@ -1,4 +1,8 @@
-"""The ``blade-sim`` command line. Bad input prints one line naming the file, field and rule, and exits 2."""
+"""The ``blade-sim`` command line, the application layer on top of the library and of the packages above it: the
+library's commands, ``run`` (a scenario recorded by the recorders of ``viewers/``; the co-simulation scenario run
+by ``fmu/``, each blade FMU recording itself), and the commands that ``fmu.cli`` and ``viewers.cli`` register.
+This is the only module of ``blade_sim`` that imports ``fmu`` or ``viewers``. Bad input prints one line naming
+the file, field and rule, and exits 2; so does a command whose optional package is not installed."""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ import argparse
 import json
 import sys
 
-from .errors import InputError
+from .errors import InputError, NumericalError
 
 __all__ = ["main"]
 
@@ -64,18 +68,17 @@ def cmd_simulate(args) -> int:
     import math
 
     from .scenario import load_scenario
-    from .simulate import SimulationDiverged, simulate_scenario
+    from .simulate import simulate_scenario
 
     sc = load_scenario(args.scenario)
     T = 2 * math.pi / sc.turbine.Omega
     duration = args.revs * T if args.revs is not None else None
-    try:
-        res = simulate_scenario(sc, duration)
-    except SimulationDiverged as e:
-        print(f"blade-sim: {e}", file=sys.stderr)
-        return 1
+    res = simulate_scenario(sc, duration)
     out = args.out or f"{sc.name}_outputs.csv"
     res.save_csv(out)
+    if res.status == -1:  # what was computed before the divergence is kept in the table
+        print(f"blade-sim: {res.message}; {len(res.t)} samples -> {out}", file=sys.stderr)
+        return 1
     Om = sc.turbine.Omega
     s = res.moment_scale
     n_rev = (res.t[-1] - res.t[0]) / T
@@ -128,7 +131,7 @@ def cmd_stability(args) -> int:
         return 0
     from dataclasses import replace
 
-    from .equations import build_model
+    from .model import build_model
     from .stability import stability
     from .trim import trim
 
@@ -166,6 +169,89 @@ def cmd_stability(args) -> int:
           + (f"{st.least_stable('linearized')} (linearized)" if st.linearized is not None else ""))
     for n in st.notes:
         print(f"note: {n}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    """``blade-sim run``: a scenario recorded to .rrd and .mcap with its table and summary; the co-simulation
+    scenario (a ``[cosimulation]`` table) through ``fmu.cosim.run_cosim_scenario``."""
+    import math
+    from pathlib import Path
+
+    from .errors import read_toml
+
+    path = Path(args.scenario)
+    data, _ = read_toml(path)
+    if "cosimulation" in data:
+        return _run_cosim(args, path, str(data.get("name", path.stem)))
+    from .scenario import load_scenario
+    from .simulate import simulate_scenario
+
+    sc = load_scenario(path)
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sinks, files = [], []
+    if not args.no_rrd:
+        from viewers.rerun_sink import RerunSink
+
+        f = out / f"{sc.name}.rrd"
+        sinks.append(RerunSink(str(f), spawn=args.spawn, connect=args.connect))
+        files.append(f)
+    if not args.no_mcap:
+        from viewers.mcap_sink import McapSink
+
+        f = out / f"{sc.name}.mcap"
+        sinks.append(McapSink(str(f)))
+        files.append(f)
+    T = 2 * math.pi / sc.turbine.Omega
+    res = simulate_scenario(sc, None if args.revs is None else args.revs * T, sinks=tuple(sinks))
+    csv = out / f"{sc.name}_outputs.csv"
+    res.save_csv(csv)
+    if res.status == -1:  # the recordings and the table hold what was computed before the divergence
+        print(f"blade-sim: {res.message}; {len(res.t)} samples -> {csv}", file=sys.stderr)
+        return 1
+    Om = sc.turbine.Omega
+    s = res.moment_scale
+    last = res.last_revolution(Om)
+    summary = [f"scenario {sc.name}: {(res.t[-1] - res.t[0]) / T:.2f} revolutions, {len(res.t)} samples"
+               + (" (interrupted)" if res.interrupted else ""),
+               f"tip flap mean {res['tip_flap'][last].mean():+.4f} m cyclic {res.cyclic('tip_flap', Om):.4f} m; "
+               f"tip lag mean {res['tip_lag'][last].mean():+.4f} m cyclic {res.cyclic('tip_lag', Om):.4f} m",
+               f"cyclic root moments / (M_b Omega^2 l^2): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f}, "
+               f"in-plane {res.cyclic('root_M_in', Om) / s:.5f} (force summation)",
+               f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW"]
+    summary += [f"wrote {f}" for f in [*files, csv]]
+    (out / f"{sc.name}_summary.txt").write_text("\n".join(summary) + "\n")
+    print("\n".join(summary))
+    return 130 if res.interrupted else 0
+
+
+def _run_cosim(args, path, name: str) -> int:
+    """The co-simulation scenario: our master (it sets the String parameters fmpy's runner does not), each blade
+    FMU recording itself to MCAP; the recordings converted to .rrd, a summary per blade."""
+    from pathlib import Path
+
+    from fmu.cosim import run_cosim_scenario
+    from viewers.mcap_reader import read_recording
+    from viewers.rerun_sink import write_rrd
+
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    blades = ("b1", "b2")
+    run = run_cosim_scenario(path, out=out / f"{name}_cosim.csv", revs=args.revs, runner="master",
+                             recordings={b: out / f"{name}_{b}.mcap" for b in blades})
+    print("\n".join(run.summary()))
+    lines = [f"co-simulation scenario {run.name}: table {run.table}"]
+    for b, mc in run.recordings.items():
+        rec = read_recording(mc)
+        if not args.no_rrd:
+            write_rrd(rec.info, rec.batch, str(out / f"{name}_{b}.rrd"))
+            lines.append(f"wrote {out / f'{name}_{b}.rrd'}")
+        o = dict(zip(rec.info.output_names, rec.batch.outputs.T))
+        lines.append(f"{b}: {len(rec.batch)} samples in {mc}; tip flap {o['tip_flap'].min():+.4f} .. "
+                     f"{o['tip_flap'].max():+.4f} m, mean power {o['aero_power'].mean() / 1e3:.2f} kW")
+    (out / f"{name}_summary.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
     return 0
 
 
@@ -207,26 +293,49 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--quick", action="store_true", help="every other wind speed (for a fast look)")
     pa.add_argument("--workers", type=_positive_int, default=None, help="processes (default: all cores)")
     pa.set_defaults(func=cmd_paper)
-    _register_plugins(sub)
+    _register_layers(sub)
     return p
 
 
-def _register_plugins(sub) -> None:
-    """Commands of other packages of the project (the FMU in fmu/), found through the entry point group
-    ``blade_sim.commands``: the library does not import them."""
-    from importlib.metadata import entry_points
+def _register_layers(sub) -> None:
+    """The commands of the packages above the library: ``fmu`` and ``cosim`` (fmu/), ``run`` (here: it uses both),
+    ``replay`` and ``floquet`` (viewers/). A package that cannot be imported leaves commands that say so."""
+    try:
+        from fmu.cli import register as register_fmu
+    except ImportError as e:
+        _unavailable_commands(sub, "fmu", ("fmu", "cosim"), e)
+    else:
+        register_fmu(sub)
+    try:
+        from viewers.cli import register as register_viewers
+    except ImportError as e:
+        _unavailable_commands(sub, "viewers", ("run", "replay", "floquet"), e)
+        return
+    r = sub.add_parser("run", help="run a scenario, recording it to .rrd (rerun) and .mcap, with a summary")
+    r.add_argument("scenario", help="scenario file (TOML)")
+    r.add_argument("--out-dir", default="out", help="folder for the recordings, the table and the summary (out)")
+    r.add_argument("--revs", type=float, default=None, help="revolutions (default: the scenario's)")
+    r.add_argument("--no-rrd", action="store_true", help="no rerun recording")
+    r.add_argument("--no-mcap", action="store_true", help="no MCAP log")
+    r.add_argument("--spawn", action="store_true", help="also stream to a rerun viewer it spawns")
+    r.add_argument("--connect", metavar="URL", default=None, help="also stream to a running rerun viewer")
+    r.set_defaults(func=cmd_run)
+    register_viewers(sub)
 
-    for ep in entry_points(group="blade_sim.commands"):
-        try:
-            ep.load()(sub)
-        except ImportError as e:  # a plugin whose own dependencies are missing: say so when it is asked for
-            p = sub.add_parser(ep.name, help=f"(unavailable: {e})")
-            p.set_defaults(func=lambda args, e=e, n=ep.name: _unavailable(n, e))
+
+def _unavailable_commands(sub, package, names, e) -> None:
+    for name in names:
+        p = sub.add_parser(name, help=f"(unavailable: {e})")
+        p.add_argument("args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)  # whatever was meant for it
+        p.set_defaults(func=lambda args, e=e: _unavailable(f"the {package} commands need", e))
 
 
-def _unavailable(name, e) -> int:
-    print(f"blade-sim: error: the {name} commands need a package that is not installed ({e})", file=sys.stderr)
+def _unavailable(who, e) -> int:
+    print(f"blade-sim: error: {who} a package that is not installed ({e})", file=sys.stderr)
     return 2
+
+
+_OWN_PACKAGES = {"blade_sim", "fmu", "viewers"}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -237,6 +346,13 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as e:
         print(f"blade-sim: error: {e}", file=sys.stderr)
         return 2
+    except NumericalError as e:
+        print(f"blade-sim: error: {e}", file=sys.stderr)
+        return 1
+    except ModuleNotFoundError as e:  # an optional package (pythonfmu, fmpy, rerun, mcap, ...) this command needs
+        if (e.name or "").split(".")[0] in _OWN_PACKAGES or not e.name:
+            raise
+        return _unavailable(f"the {args.command} command needs", e)
     except KeyboardInterrupt:
         print("blade-sim: interrupted", file=sys.stderr)
         return 130

@@ -7,6 +7,9 @@ them), the tower's hub motion fans out to both blades, each blade's power to its
 live in ``resources/parameters.ssv`` (bound in the SSD for tools that honour bindings) and are applied explicitly by
 ``blade-sim cosim`` and by our master.
 
+``run_cosim_scenario`` runs a co-simulation scenario (a TOML file with a ``[cosimulation]`` table, e.g.
+``scenarios/mod0_rotor_cosim.toml``) or an SSP as it is: what ``blade-sim cosim`` and ``blade-sim run`` call.
+
 Our master (``cosimulate``) steps the FMUs on fmpy's ``FMU2Slave`` with a fixed communication step, Jacobi
 (all FMUs from the outputs at t, as fmpy's runner) or Gauss-Seidel (tower first, then the blades with the new hub
 motion, then the controller). Optionally it iterates the algebraic added-mass loop (the blades' root forces depend
@@ -16,20 +19,21 @@ which both FMUs allow because their outputs respond to inputs without a step.
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import shutil
 import sys
 import time
 import tempfile
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["CONNECTIONS", "write_ssp", "build_ssp", "cosimulate", "CosimResult", "read_parameters"]
+from .defaults import DEFAULTS
+
+__all__ = ["CONNECTIONS", "write_ssp", "build_ssp", "cosimulate", "CosimResult", "read_parameters",
+           "run_cosim_scenario", "CosimRun", "COSIM_DEFAULTS"]
 
 COMPONENTS = {"b1": "BladeSim", "b2": "BladeSim", "tower": "Tower", "controller": "PitchController"}
 # (start element, start connector, end element, end connector), one to one
@@ -104,7 +108,8 @@ def _ssd(stop_time: float) -> str:
 """
 
 
-def write_ssp(path, fmus: dict[str, Path], parameters: dict | None = None, stop_time: float = 6.0) -> Path:
+def write_ssp(path, fmus: dict[str, Path], parameters: dict | None = None,
+              stop_time: float = DEFAULTS.experiment["stop"]) -> Path:
     """Zip SystemStructure.ssd, the FMUs (model name -> .fmu) and parameters.ssv into an .ssp archive."""
     params = dict(DEFAULT_PARAMETERS, **(parameters or {}))
     path = Path(path)
@@ -116,22 +121,16 @@ def write_ssp(path, fmus: dict[str, Path], parameters: dict | None = None, stop_
     return path
 
 
-def _external_builder():
-    spec = importlib.util.spec_from_file_location("fmu_external_build", Path(__file__).parent / "external" / "build.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def build_ssp(out: str | Path = "Mod0Rotor.ssp", parameters: dict | None = None, stop_time: float = 6.0) -> Path:
+def build_ssp(out: str | Path = "Mod0Rotor.ssp", parameters: dict | None = None,
+              stop_time: float = DEFAULTS.experiment["stop"]) -> Path:
     """Build BladeSim.fmu, Tower.fmu and PitchController.fmu and the SSP of the rotor."""
     from .build import build_fmu
+    from .external import build as ext
 
-    ext = _external_builder()
     with tempfile.TemporaryDirectory(prefix="ssp_") as tmp:
         tmp = Path(tmp)
-        fmus = {"BladeSim": build_fmu(tmp / "BladeSim.fmu"),
-                "Tower": ext.build_external("Tower", tmp), "PitchController": ext.build_external("PitchController", tmp)}
+        fmus = {"BladeSim": build_fmu(tmp / "BladeSim.fmu"), "Tower": ext.build_external("Tower", tmp),
+                "PitchController": ext.build_external("PitchController", tmp)}
         return write_ssp(out, fmus, parameters, stop_time)
 
 
@@ -271,3 +270,165 @@ def cosimulate(ssp, stop_time: float, step: float, *, scheme: str = "jacobi", lo
                 except Exception:  # noqa: BLE001 - an FMU that failed already logged why
                     pass
     return CosimResult(t=start_time + step * np.arange(n + 1), signals={k: rec[:, i] for i, k in enumerate(rec_names)})
+
+
+# --- co-simulation scenarios ---
+COSIM_DEFAULTS = {"step": DEFAULTS.experiment["step"], "stop": DEFAULTS.experiment["stop"], "runner": "master",
+                  "scheme": "jacobi", "loop_iterations": 0}  # of a run, where neither the caller nor a scenario says
+_SCENARIO_KEYS = {"ssp", "step", "stop", "runner", "scheme", "parameters", "loop_iterations"}
+REPORTED = ("b1.tip_flap", "b2.tip_flap", "tower.x_fa", "tower.x_ss", "controller.theta_GS", "b1.aero_power",
+            "b2.aero_power")  # the signals a run's summary shows at its stop time
+
+
+@dataclass(frozen=True)
+class CosimRun:
+    """What ``run_cosim_scenario`` ran and what came out.
+
+    name: the scenario's ``name`` (the file's stem without one); ssp: the SSP that ran (a built one was temporary
+    and is gone); runner, scheme, step, stop (s), loop_iterations: as run; result: every signal ("component.port"
+    as our master names them, fmpy's runner's names for it) at every communication point; table: the CSV of every
+    signal, if one was asked for; recordings: blade instance -> its MCAP recording.
+    """
+
+    name: str
+    ssp: Path
+    runner: str
+    scheme: str
+    step: float
+    stop: float
+    loop_iterations: int
+    result: CosimResult
+    table: Path | None = None
+    recordings: dict[str, Path] = field(default_factory=dict)
+
+    def last(self) -> dict[str, float]:
+        """Each signal and ``time`` at the stop time."""
+        out = {k: float(v[-1]) for k, v in self.result.signals.items()}
+        out["time"] = float(self.result.t[-1])
+        return out
+
+    def summary(self) -> list[str]:
+        """The lines ``blade-sim cosim`` prints: the run, the reported signals at the stop time, the table."""
+        last = self.last()
+        lines = [f"{self.ssp.name}: {self.runner} runner, step {self.step} s, {self.stop} s; components "
+                 f"{', '.join(COMPONENTS)}"]
+        for k in REPORTED:
+            key = k if k in last else "rotor." + k  # fmpy's runner prefixes the system's name
+            if key in last:
+                lines.append(f"  {k:22s} {last[key]: .6g}")
+        if self.table is not None:
+            lines.append(f"wrote {self.table}")
+        return lines
+
+
+def _revs_to_stop(revs: float, step: float) -> float:
+    """The communication point nearest to ``revs`` revolutions of the blade FMUs' rotor speed, s."""
+    from .defaults import rotor_speed
+
+    return round(revs * 2 * math.pi / rotor_speed() / step) * step
+
+
+def _scenario_settings(path: Path, given: dict, revs: float | None) -> tuple[str, dict, dict, str | Path]:
+    """A co-simulation scenario (TOML with a [cosimulation] table) with the caller's values (and the stop time
+    in revolutions) on top: (name, settings, parameters, the SSP: "build" or a path)."""
+    from blade_sim.errors import InputError, read_toml
+
+    data, _ = read_toml(path)
+    unknown = sorted(set(data) - {"name", "description", "cosimulation"})
+    if unknown:
+        raise InputError(str(path), unknown[0], "unknown key (allowed: name, description, cosimulation)")
+    cs = data.get("cosimulation")
+    if not isinstance(cs, dict):
+        raise InputError(str(path), "cosimulation", "missing table [cosimulation]")
+    bad = sorted(set(cs) - _SCENARIO_KEYS)
+    if bad:
+        raise InputError(str(path), f"cosimulation.{bad[0]}",
+                         f"unknown key (allowed: {', '.join(sorted(_SCENARIO_KEYS))})")
+    out = {}
+    for k in ("step", "stop"):  # the caller wins over the scenario, the scenario over the defaults
+        v = given[k] if given[k] is not None else cs.get(k, COSIM_DEFAULTS[k])
+        if k == "stop" and revs is not None:
+            v = _revs_to_stop(revs, out["step"])
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            raise InputError(str(path), f"cosimulation.{k}", f"must be a number > 0 (s), got {v!r}")
+        out[k] = float(v)
+    for k, allowed in (("runner", ("master", "fmpy")), ("scheme", ("jacobi", "gauss-seidel"))):
+        v = given[k] if given[k] is not None else cs.get(k, COSIM_DEFAULTS[k])
+        if v not in allowed:
+            raise InputError(str(path), f"cosimulation.{k}", f"must be one of {', '.join(allowed)}, got {v!r}")
+        out[k] = v
+    v = given["loop_iterations"] if given["loop_iterations"] is not None else cs.get("loop_iterations", 0)
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise InputError(str(path), "cosimulation.loop_iterations", f"must be an integer >= 0, got {v!r}")
+    out["loop_iterations"] = v
+    params = cs.get("parameters", {})
+    if not isinstance(params, dict) or not all(isinstance(v, (int, float)) for v in params.values()):
+        raise InputError(str(path), "cosimulation.parameters", "must be a table of component.variable = number")
+    ref = cs.get("ssp", "build")
+    if ref != "build":
+        ref = Path(ref) if Path(ref).is_absolute() else path.parent / ref
+    return str(data.get("name", path.stem)), out, {k: float(v) for k, v in params.items()}, ref
+
+
+def run_cosim_scenario(path: str | Path, *, out: str | Path | None = None, step: float | None = None,
+                       stop: float | None = None, revs: float | None = None, runner: str | None = None,
+                       scheme: str | None = None, loop_iterations: int | None = None,
+                       recordings: dict[str, str | Path] | None = None, progress: bool = True) -> CosimRun:
+    """Run a co-simulation scenario (``.toml``: the rotor SSP built or named by its ``[cosimulation]`` table, its
+    settings and parameters) or an SSP as it is (``.ssp``, with its parameters.ssv and ``COSIM_DEFAULTS``).
+
+    step, stop (s), runner ("master" or "fmpy"), scheme ("jacobi" or "gauss-seidel"), loop_iterations: override
+    the scenario's; revs: the stop time in revolutions of the blade FMUs' rotor speed instead of stop (at the
+    nearest communication point). out: write every signal to this CSV. recordings: blade instance ("b1", "b2") ->
+    the MCAP file it records to (its ``recording`` parameter; our master only: fmpy's runner sets no String
+    parameters). Bad files and values raise ``blade_sim.errors.InputError``.
+    """
+    from blade_sim.errors import InputError
+
+    if stop is not None and revs is not None:
+        raise ValueError("give stop or revs, not both")
+    blades = [c for c, m in COMPONENTS.items() if m == "BladeSim"]
+    recordings = {b: Path(f) for b, f in (recordings or {}).items()}
+    if set(recordings) - set(blades):
+        raise ValueError(f"recordings: blade instances are {', '.join(blades)}, got {sorted(recordings)}")
+    path = Path(path)
+    given = dict(step=step, stop=stop, runner=runner, scheme=scheme, loop_iterations=loop_iterations)
+    if path.suffix == ".toml":
+        name, s, parameters, ref = _scenario_settings(path, given, revs)
+    else:
+        name, ref, parameters = path.stem, path, {}
+        s = {k: v if v is not None else COSIM_DEFAULTS[k] for k, v in given.items()}
+        if revs is not None and s["step"] > 0:
+            s["stop"] = _revs_to_stop(revs, s["step"])
+    if recordings and s["runner"] != "master":
+        raise ValueError("recordings need our master (runner 'master'): fmpy's runner sets no String parameters")
+    if ref != "build" and not Path(ref).is_file():
+        raise InputError(str(ref), "file", "no such file")
+    if not (s["step"] > 0 and s["stop"] > s["step"]):
+        raise InputError(str(path), "step and stop", f"need 0 < step < stop, got {s['step']}, {s['stop']}")
+    with tempfile.TemporaryDirectory(prefix="cosim_ssp_") as tmp:
+        ssp = build_ssp(Path(tmp) / "Mod0Rotor.ssp") if ref == "build" else Path(ref)
+        if s["runner"] == "fmpy":
+            result = _run_fmpy(ssp, s["stop"], s["step"], parameters)
+        else:
+            parameters = dict(parameters, **{f"{b}.recording": str(f) for b, f in recordings.items()})
+            result = cosimulate(ssp, s["stop"], s["step"], scheme=s["scheme"], loop_iterations=s["loop_iterations"],
+                                parameters=parameters, progress=progress)
+    if out is not None:
+        out = Path(out)
+        result.save_csv(out)
+    return CosimRun(name=name, ssp=ssp, runner=s["runner"], scheme=s["scheme"], step=s["step"], stop=s["stop"],
+                    loop_iterations=s["loop_iterations"], result=result, table=out, recordings=recordings)
+
+
+def _run_fmpy(ssp: Path, stop: float, step: float, parameters: dict) -> CosimResult:
+    """fmpy's SSP runner, with the SSP's parameters.ssv and ``parameters`` applied (it ignores the bindings)."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    ps = ParameterSet(name="rotor")
+    ps.parameters = [Parameter(name=k, type="Real", value=v)
+                     for k, v in dict(read_parameters(ssp), **parameters).items()]
+    res = simulate_ssp(str(ssp), stop_time=stop, step_size=step, parameter_set=ps)
+    return CosimResult(t=np.asarray(res["time"], dtype=float),
+                       signals={n: np.asarray(res[n], dtype=float) for n in res.dtype.names if n != "time"})

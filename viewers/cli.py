@@ -1,6 +1,6 @@
-"""``blade-sim run``, ``blade-sim replay`` and ``blade-sim floquet``: runs recorded to rerun (.rrd) and MCAP (.mcap),
-and what can be done with a recording. Registered with blade-sim's CLI through the entry point group
-``blade_sim.commands`` (the library imports no recorder)."""
+"""``blade-sim replay`` and ``blade-sim floquet``: what can be done with a recording (MCAP). ``register(subparsers)``
+adds them to blade-sim's command line (``blade_sim/cli.py``, the application layer, which also holds ``blade-sim
+run``, the command that records; the library imports no recorder, and the recorders import no FMU code)."""
 
 from __future__ import annotations
 
@@ -14,92 +14,6 @@ from pathlib import Path
 def _err(msg: str) -> int:
     print(f"blade-sim: error: {msg}", file=sys.stderr)
     return 2
-
-
-def _run(args) -> int:
-    from blade_sim.errors import InputError, read_toml
-
-    path = Path(args.scenario)
-    data, _ = read_toml(path)
-    if "cosimulation" in data:  # the rotor co-simulation scenario: each blade FMU records itself (MCAP)
-        from fmu.cli import _cosim
-
-        out = Path(args.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        name = data.get("name", path.stem)
-
-        class A:  # the cosim command's arguments
-            ssp = str(path)
-            step = stop = runner = scheme = None
-            loop_iterations = 0
-            out = None
-
-        A.out = str(out / f"{name}_cosim.csv")
-        A.runner = "master"  # our master sets the String parameters fmpy's runner does not
-        A.extra_parameters = {f"{b}.recording": str(out / f"{name}_{b}.mcap") for b in ("b1", "b2")}
-        if args.revs is not None:
-            A.stop = args.revs * 2 * math.pi / (4 * math.pi / 3)
-        rc = _cosim(A)
-        if rc != 0:
-            return rc
-        from .rerun_sink import write_rrd
-
-        lines = [f"co-simulation scenario {name}: table {A.out}"]
-        for b in ("b1", "b2"):
-            mc = out / f"{name}_{b}.mcap"
-            rec = _read(mc)
-            if not args.no_rrd:
-                write_rrd(rec.info, rec.batch, str(out / f"{name}_{b}.rrd"))
-                lines.append(f"wrote {out / f'{name}_{b}.rrd'}")
-            o = dict(zip(rec.info.output_names, rec.batch.outputs.T))
-            lines.append(f"{b}: {len(rec.batch)} samples in {mc}; tip flap {o['tip_flap'].min():+.4f} .. "
-                         f"{o['tip_flap'].max():+.4f} m, mean power {o['aero_power'].mean() / 1e3:.2f} kW")
-        (out / f"{name}_summary.txt").write_text("\n".join(lines) + "\n")
-        print("\n".join(lines))
-        return 0
-    from blade_sim.scenario import load_scenario
-    from blade_sim.simulate import SimulationDiverged, simulate_scenario
-
-    sc = load_scenario(path)
-    out = Path(args.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    sinks, files = [], []
-    if not args.no_rrd:
-        from .rerun_sink import RerunSink
-
-        f = out / f"{sc.name}.rrd"
-        sinks.append(RerunSink(str(f), spawn=args.spawn, connect=args.connect))
-        files.append(f)
-    if not args.no_mcap:
-        from .mcap_sink import McapSink
-
-        f = out / f"{sc.name}.mcap"
-        sinks.append(McapSink(str(f)))
-        files.append(f)
-    T = 2 * math.pi / sc.turbine.Omega
-    try:
-        res = simulate_scenario(sc, None if args.revs is None else args.revs * T, sinks=tuple(sinks))
-    except SimulationDiverged as e:
-        print(f"blade-sim: {e}", file=sys.stderr)
-        return 1
-    except InputError as e:
-        return _err(str(e))
-    csv = out / f"{sc.name}_outputs.csv"
-    res.save_csv(csv)
-    Om = sc.turbine.Omega
-    s = res.moment_scale
-    last = res.last_revolution(Om)
-    summary = [f"scenario {sc.name}: {(res.t[-1] - res.t[0]) / T:.2f} revolutions, {len(res.t)} samples"
-               + (" (interrupted)" if res.interrupted else ""),
-               f"tip flap mean {res['tip_flap'][last].mean():+.4f} m cyclic {res.cyclic('tip_flap', Om):.4f} m; "
-               f"tip lag mean {res['tip_lag'][last].mean():+.4f} m cyclic {res.cyclic('tip_lag', Om):.4f} m",
-               f"cyclic root moments / (M_b Omega^2 l^2): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f}, "
-               f"in-plane {res.cyclic('root_M_in', Om) / s:.5f} (force summation)",
-               f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW"]
-    summary += [f"wrote {f}" for f in [*files, csv]]
-    (out / f"{sc.name}_summary.txt").write_text("\n".join(summary) + "\n")
-    print("\n".join(summary))
-    return 130 if res.interrupted else 0
 
 
 def _read(path):
@@ -125,7 +39,7 @@ def _replay(args) -> int:
 
 def model_of_recording(info):
     """Rebuild the scenario and model that made a recording from its metadata (scenario and blade text)."""
-    from blade_sim.equations import build_model
+    from blade_sim.model import build_model
     from blade_sim.scenario import scenario_from_dict
 
     data = tomllib.loads(info.scenario_text)
@@ -145,7 +59,7 @@ def floquet_of_recording(rec, n_steps: int = 1440):
     full revolution of recorded states (``blade_sim.stability.stability_along``)."""
     import numpy as np
 
-    from blade_sim.equations import Inputs
+    from blade_sim.model import Inputs
     from blade_sim.errors import InputError
     from blade_sim.stability import stability_along
 
@@ -184,15 +98,6 @@ def _floquet(args) -> int:
 
 
 def register(sub) -> None:
-    r = sub.add_parser("run", help="run a scenario, recording it to .rrd (rerun) and .mcap, with a summary")
-    r.add_argument("scenario", help="scenario file (TOML)")
-    r.add_argument("--out-dir", default="out", help="folder for the recordings, the table and the summary (out)")
-    r.add_argument("--revs", type=float, default=None, help="revolutions (default: the scenario's)")
-    r.add_argument("--no-rrd", action="store_true", help="no rerun recording")
-    r.add_argument("--no-mcap", action="store_true", help="no MCAP log")
-    r.add_argument("--spawn", action="store_true", help="also stream to a rerun viewer it spawns")
-    r.add_argument("--connect", metavar="URL", default=None, help="also stream to a running rerun viewer")
-    r.set_defaults(func=_run)
     p = sub.add_parser("replay", help="convert an MCAP log of a run to a rerun recording")
     p.add_argument("recording", help="RUN.mcap")
     p.add_argument("--rrd", required=True, metavar="OUT.rrd", help="rerun recording to write")

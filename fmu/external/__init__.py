@@ -1,0 +1,1 @@
+"""The hand-written C source FMUs (``Tower``, ``PitchController``) and their build (``fmu.external.build``)."""
