@@ -129,25 +129,20 @@ def cmd_stability(args) -> int:
             print(f"{r['value']:18.6g} {r['theta_GS_deg']:9.3f} {cells}" + ("  " + "; ".join(r["notes"]) if r["notes"]
                                                                             else ""))
         return 0
-    from dataclasses import replace
-
     from .model import build_model
+    from .operating import operating_point, trim_scenario
     from .stability import stability
-    from .trim import trim
 
-    inputs = sc.inputs
     trim_note = None
     if args.trimmed:
-        tp = trim(sc.blade, inputs.V0, turbine=sc.turbine)
+        sc, tp = trim_scenario(sc)
         if tp.status != "trimmed":
-            print(f"blade-sim: error: V0 = {inputs.V0:.4g} m/s is untrimmable: at most {tp.max_power / 1e3:.1f} kW",
+            print(f"blade-sim: error: V0 = {sc.inputs.V0:.4g} m/s is untrimmable: at most {tp.max_power / 1e3:.1f} kW",
                   file=sys.stderr)
             return 2
-        inputs = replace(inputs, theta_GS=tp.theta_GS)
         trim_note = f"trimmed theta_GS = {math.degrees(tp.theta_GS):.4f} deg"
     model = build_model(sc.blade, sc.options, sc.turbine)
-    pt = model.operating_point(inputs.V0, inputs.theta_GS, inputs.inclination, sc.induced == "momentum")
-    inputs = replace(inputs, nu=pt.nu)
+    inputs, _ = operating_point(sc, model)
     import warnings
 
     with warnings.catch_warnings():

@@ -70,16 +70,15 @@ def _response(kw: dict, trimmed: bool = False) -> dict:
     """The linear periodic response (Eq. 27) over one revolution at 1 deg, its cyclic root moments by
     moment-curvature and force summation, and the nonlinear transient from Eq. 29 over four revolutions."""
     from .scenario import scenario_from_dict
+    from .operating import trim_scenario
     from .simulate import simulator_for
-    from .trim import trim
     import tomllib
 
     sc = scenario_from_dict(tomllib.loads(_scenario_text(**kw)), "paper.toml", "", _WORK)
     if trimmed:
-        tp = trim(sc.blade, sc.inputs.V0, turbine=sc.turbine)
+        sc, tp = trim_scenario(sc)
         if tp.status != "trimmed":
             return {"status": "untrimmable"}
-        sc = replace(sc, inputs=replace(sc.inputs, theta_GS=tp.theta_GS))
     T = 2 * math.pi / sc.turbine.Omega
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -184,7 +184,8 @@ def floquet_pair(model: BladeModel, inputs: Inputs, *, linearized: bool = True, 
     the Gauss-point Jacobians: exact for constant coefficients, so the 29.6/rev torsion needs no small steps).
 
     n_steps: steps per revolution (default ``MAGNUS_STEPS``), three times finer inside the tower-shadow sector; the
-    step error is what doubling them changes (``stability(check_steps=True)`` measures it). Raises NumericalError when a multiplier of Phi_L is within ``min_distance`` of 1.
+    step error is what doubling them changes (``stability(check_steps=True)`` measures it). Raises NumericalError
+    when a multiplier of Phi_L is within ``min_distance`` of 1.
 
     The Liouville identity holds here by construction (det exp(Omega) = exp(tr Omega), and tr Omega is the Gauss
     rule of int tr A): it checks the exponentials and products to rounding, not the step size; the step error is
@@ -199,7 +200,8 @@ def floquet_pair(model: BladeModel, inputs: Inputs, *, linearized: bool = True, 
     res = float(np.max(np.abs((np.eye(n) - Phi) @ q0 - qp)) / max(np.max(np.abs(qp)), 1e-300))
     PhiN, trN, orbit = None, math.nan, None
     if linearized:
-        PhiN, trN, orbit = model.kernel(magnus_linearized)(steps, psi0 / model.Omega, u, model.data, np.append(q0, 1.0), sub, np.empty((0, 2, n)))
+        PhiN, trN, orbit = model.kernel(magnus_linearized)(steps, psi0 / model.Omega, u, model.data,
+                                                           np.append(q0, 1.0), sub, np.empty((0, 2, n)))
     return FloquetPair(Phi_L=Phi, q_p=qp, q0=q0, Phi_N=PhiN, trace_L=float(trL), trace_N=float(trN), residual=res,
                        mesh=steps, orbit=orbit, multipliers_L=lam)
 
@@ -214,5 +216,6 @@ def linearized_along(model: BladeModel, inputs: Inputs, orbit, *, psi0: float = 
     pts = np.stack([steps[:-1] + c1 * h, steps[:-1] + c2 * h], axis=1)
     Q = np.ascontiguousarray(np.asarray(orbit(pts.ravel()), dtype=float).reshape(len(h), 2, n))
     u = inputs.vector(psi0 / model.Omega)
-    Phi, tr, _ = model.kernel(magnus_linearized)(steps, psi0 / model.Omega, u, model.data, np.zeros(n + 1), np.empty((0, 3, n + 1, n + 1)), Q)
+    Phi, tr, _ = model.kernel(magnus_linearized)(steps, psi0 / model.Omega, u, model.data, np.zeros(n + 1),
+                                                 np.empty((0, 3, n + 1, n + 1)), Q)
     return Phi, float(tr)

@@ -2,51 +2,9 @@
 
 Every key is optional except ``blade``; units are SI, angles in degrees where the key says ``_deg``. Nothing in a
 scenario is executed (TOML data only); unknown keys, wrong types and out-of-range values are errors naming the
-file, the key and the allowed range. A blade path is resolved relative to the scenario file. Example (the
-default scenario, ``scenarios/mod0_rated.toml``)::
-
-    name = "mod0_rated"
-    blade = "builtin:mod0"            # or a blade file, relative to this file
-
-    [rotor]
-    speed_rpm = 40.0                  # default 40 rpm (the paper's Omega = 4 pi / 3 rad/s)
-    precone_deg = 7.0                 # default: the blade file's
-
-    [model]
-    n_modes = 1                       # modes per DOF (the paper: 1)
-    x_A_over_l = 0.001                # aerodynamic-centre offset / l (or x_A in m); default: the blade file's
-    damping = [0.0, 0.0, 0.0]         # viscous structural damping ratio, flap, lag, torsion
-    gravity = true
-    aero = true
-    linear = false                    # integrate the linear system (N = 0)
-    n_aero = 20                       # spanwise aerodynamic quadrature points
-
-    [operating]
-    V0_over_tip_speed = 0.10          # V0 / (Omega R), or V0 in m/s
-    theta_GS_deg = 0.0                # collective pitch
-    inclination_deg = 0.0             # wind inclination gamma from the shaft, toward +Y
-    induced = "momentum"              # uniform momentum theory (fixed per operating point), or "none"
-
-    [wind]
-    shear_exponent = 0.15             # power-law exponent alpha (Eq. 13)
-    shear_form = "taylor"             # the paper's 3-term Taylor form, or "exact"
-    hub_height = 30.4                 # m, default l / (l/H) = 30.4 m
-
-    [tower_shadow]
-    amplitude = 0.3                   # A of Eq. 35, 0..1
-    half_width_deg = 15.0             # psi_w: the paper's 30 deg sector
-
-    [[gusts]]                         # any number of harmonic gusts
-    amplitude = 1.0                   # m/s
-    frequency_hz = 0.2                # or frequency_per_rev
-    phase_deg = 0.0
-    direction = [0.0, 0.0, 1.0]       # ground frame X (down), Y (lateral), Z (downwind)
-
-    [simulation]
-    revolutions = 10                  # or duration_s
-    output_per_rev = 360              # or output_dt (s)
-    max_substep_deg = 1.0             # RK4 step bound
-    initial = "periodic"              # the linear periodic solution (Eq. 29), or "rest"
+file, the key and the allowed range (the ranges of the model's inputs are those of ``blade_sim.model.signals``). A
+blade path is resolved relative to the scenario file. Every key, its unit, default and range: ``docs/scenario.md``;
+the default scenario: ``scenarios/mod0_rated.toml``.
 """
 
 from __future__ import annotations
@@ -57,8 +15,9 @@ from pathlib import Path
 
 from .blade import Blade, blade_from_dict, load_blade, resolve_blade_path
 from .constants import PAPER, TurbineConstants
-from .model import Gust, Inputs, ModelOptions
 from .errors import InputError, read_toml
+from .model import Gust, Inputs, ModelOptions
+from .model.signals import signal
 
 __all__ = ["Scenario", "load_scenario", "load_blade_or_scenario", "scenario_from_dict", "scenario_toml"]
 
@@ -139,6 +98,13 @@ class _Reader:
             raise InputError(self.src, field, f"must lie in {br}{lo:g}, {hi:g}] {unit}, got {v!r}")
         return float(v)
 
+    def signal(self, t: dict, table: str, key: str, name: str, default, deg: bool = False) -> float:
+        """A value of the model input ``name`` (SI; the key in degrees when ``deg``) within its range (``INPUTS``)."""
+        s = signal(name)
+        f = math.degrees if deg else float
+        v = self.num(t, table, key, default, f(s.low), f(s.high), "deg" if deg else s.unit)
+        return math.radians(v) if deg else v
+
     def flag(self, t: dict, table: str, key: str, default: bool) -> bool:
         v = t.get(key, default)
         if not isinstance(v, bool):
@@ -202,15 +168,16 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     op = rd.table("operating")
     v_key = rd.one_of(op, "operating", "V0_over_tip_speed", "V0")
     if v_key == "V0":
-        V0 = rd.num(op, "operating", "V0", 0.0, 0.0, 60.0, "m/s")
+        V0 = rd.signal(op, "operating", "V0", "V0", 0.0)
     else:
-        V0 = rd.num(op, "operating", "V0_over_tip_speed", 0.10, 0.0, 0.6, "(V0 / (Omega R))") * turbine.tip_speed
-    theta = math.radians(rd.num(op, "operating", "theta_GS_deg", 0.0, -30.0, 30.0, "deg"))
-    incl = math.radians(rd.num(op, "operating", "inclination_deg", 0.0, -60.0, 60.0, "deg"))
+        V0 = rd.num(op, "operating", "V0_over_tip_speed", 0.10, 0.0, signal("V0").high / turbine.tip_speed,
+                    "(V0 / (Omega R))") * turbine.tip_speed
+    theta = rd.signal(op, "operating", "theta_GS_deg", "theta_GS", 0.0, deg=True)
+    incl = rd.signal(op, "operating", "inclination_deg", "inclination", 0.0, deg=True)
     induced = rd.choice(op, "operating", "induced", "momentum", ("momentum", "none"))
 
     wind = rd.table("wind")
-    alpha = rd.num(wind, "wind", "shear_exponent", PAPER.shear_exponent, 0.0, 0.6, "")
+    alpha = rd.signal(wind, "wind", "shear_exponent", "shear_exponent", PAPER.shear_exponent)
     shear_form = rd.choice(wind, "wind", "shear_form", "taylor", ("taylor", "exact"))
     H_default = blade.length / PAPER.l_over_H
     H = rd.num(wind, "wind", "hub_height", H_default, 1.05 * (blade.hub_offset + blade.length), 500.0, "m")

@@ -446,14 +446,18 @@ class _Progress:
             self._err.write("\n")
 
 
-def simulator_for(scenario, *, jit: bool = True) -> Simulator:
-    """Build the model of a scenario and a simulator at its initial condition (rest, or Eq. 29's periodic one)."""
+def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 0.0,
+                  induced: str | None = None) -> Simulator:
+    """The one way from a scenario to a simulator: its model, and a simulator at the scenario's initial condition
+    (rest, or Eq. 29's periodic solution at the simulator's own RK4 step) at azimuth psi0 (rad) and time t0 (s).
+    ``induced``: the simulator's induced-velocity model (``Simulator``; default the scenario's)."""
     model = build_model(scenario.blade, scenario.options, scenario.turbine, jit=jit)
-    sim = Simulator(model, scenario.inputs, linear=scenario.linear, induced=scenario.induced,
-                    max_substep=scenario.max_substep)
+    sim = Simulator(model, scenario.inputs, psi0=psi0, t0=t0, linear=scenario.linear,
+                    induced=scenario.induced if induced is None else induced, max_substep=scenario.max_substep)
     if scenario.initial == "periodic":
-        ps = periodic_solution(model, sim.inputs, n_steps=max(360, int(round(2 * math.pi / scenario.max_substep))))
-        sim.set_state(np.concatenate([[0.0, 0.0], ps.q0]))
+        ps = periodic_solution(model, sim.inputs, psi0=psi0,
+                               n_steps=max(360, int(round(2 * math.pi / scenario.max_substep))))
+        sim.set_state(np.concatenate([[t0, psi0], ps.q0]))
     return sim
 
 

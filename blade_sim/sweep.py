@@ -120,13 +120,12 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
     """Stability of one sweep point as plain numbers (picklable; safe to run on any worker). n_steps: Magnus steps
     per revolution (``blade_sim.stability``; None: its default)."""
     from .model import build_model
+    from .operating import operating_point, trim_scenario
     from .stability import stability
-    from .trim import trim
 
     sc = _scenario if _scenario is not None else scenario_with(text, source, name, float(value))
     row = {"value": float(value), "V0_over_tip_speed": sc.inputs.V0 / sc.turbine.tip_speed,
            "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "trim": "untrimmed", "notes": []}
-    inputs = sc.inputs
     key = _model_key(sc) if _models is not None else None
     if trimmed:
         rotor = None
@@ -137,25 +136,19 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
                 from .rigid import RigidRotor
 
                 rotor = _models[rk] = RigidRotor(sc.blade, sc.turbine)
-        tp = trim(sc.blade, sc.inputs.V0, turbine=sc.turbine, rotor=rotor)
+        sc, tp = trim_scenario(sc, rotor)
         row["trim"] = tp.status
         row["max_power_kW"] = tp.max_power / 1e3
         if tp.status != "trimmed":
             row["notes"].append(f"untrimmable: at most {tp.max_power / 1e3:.1f} kW")
             return row
-        from dataclasses import replace
-
-        inputs = replace(inputs, theta_GS=tp.theta_GS)
         row["theta_GS_deg"] = math.degrees(tp.theta_GS)
     model = _models.get(key) if key is not None else None
     if model is None:
         model = build_model(sc.blade, sc.options, sc.turbine)
         if key is not None:
             _models[key] = model
-    pt = model.operating_point(inputs.V0, inputs.theta_GS, inputs.inclination, sc.induced == "momentum")
-    from dataclasses import replace
-
-    inputs = replace(inputs, nu=pt.nu)
+    inputs, pt = operating_point(sc, model)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:

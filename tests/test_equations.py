@@ -8,10 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from blade_sim.blade import BUILTIN_BLADES, load_blade, uniform_blade
+from blade_sim.blade import BUILTIN_BLADES, load_blade
 from blade_sim.constants import PAPER
-from blade_sim.equations import Inputs, ModelOptions, _kernel, build_model
-from blade_sim.equilibrium import periodic_solution
+from blade_sim.model import Inputs, ModelOptions, build_model
+from blade_sim.periodic import periodic_solution
 from blade_sim.rigid import rigid_rotor
 from blade_sim.simulate import SimulationDiverged, Simulator
 
@@ -28,18 +28,6 @@ def mod0(**kw):
 def rated(model, **kw):
     inp = Inputs(V0=V_RATED, nu=model.induced(V_RATED, 0.0))
     return replace(inp, **kw)
-
-
-def test_numba_and_python_paths_agree():
-    m = mod0(n_modes=2, shadow_amplitude=0.6)
-    inp = rated(m, theta_GS=0.03, inclination=0.2, hub_acc_fa=0.3, hub_vel_ss=0.2)
-    rng = np.random.default_rng(1)
-    for psi in (0.05, 1.0, 4.0):
-        q = 0.02 * rng.normal(size=m.n_states)
-        u = inp.vector(psi / m.Omega)
-        a = m.rhs(psi, q, inp)
-        b = _kernel(psi, q, u, 1.0, m.data)
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
 @pytest.mark.parametrize("n_modes", [1, 3])
@@ -122,7 +110,7 @@ def test_linear_and_nonlinear_differ_at_second_order_in_the_forcing():
     T = 2 * math.pi
     diffs = []
     for s in (0.4, 0.2, 0.1):
-        def f(psi, q, nl):
+        def f(psi, q, nl, s=s):
             Z = m.Z(psi, inp)
             return (m.rhs(psi, q, inp) if nl else m.rhs(psi, q, inp, linear=True)) - (1 - s) * Z
 
@@ -224,9 +212,7 @@ def test_aero_power_of_the_undeformed_blade_is_rigid_strip_theory():
         m = mod0(precone=math.radians(beta), gravity=False)
         for V0, th in ((V_RATED, 0.0), (1.3 * V_RATED, -0.05)):
             pt = rigid_rotor(MOD0, V0, th, precone=math.radians(beta))
-            from blade_sim.loads import outputs
-
-            o = outputs(m, 0.3, np.zeros(m.n_states), Inputs(V0=V0, shear_exponent=0.0, theta_GS=th, nu=pt.nu))
+            o = m.outputs(0.3, np.zeros(m.n_states), Inputs(V0=V0, shear_exponent=0.0, theta_GS=th, nu=pt.nu))
             assert o["aero_power"] == pytest.approx(pt.power / PAPER.n_blades, rel=1e-4)
 
 
@@ -281,17 +267,15 @@ def test_moment_curvature_converges_to_force_summation():
     force summation is converged already at 2 modes (the paper's warning about moment-curvature, quantified)."""
     from scipy.optimize import fsolve
 
-    from blade_sim.loads import outputs
-
     b = MOD0.with_(twist=np.zeros_like(MOD0.r))
     fs, gap = [], []
     for N in (1, 2, 4, 6):
         m = build_model(b, ModelOptions(n_modes=N, precone=math.radians(7), gravity=False))
         inp = Inputs(V0=V_RATED, nu=m.induced(V_RATED, 0.0), shear_exponent=0.0)
         n = m.n_states
-        x = fsolve(lambda y: m.rhs(0.0, np.concatenate([y, np.zeros(n // 2)]), inp)[n // 2:], np.zeros(n // 2),
-                   xtol=1e-13)
-        o = outputs(m, 0.0, np.concatenate([x, np.zeros(n // 2)]), inp)
+        x = fsolve(lambda y, m=m, n=n, inp=inp: m.rhs(0.0, np.concatenate([y, np.zeros(n // 2)]), inp)[n // 2:],
+                   np.zeros(n // 2), xtol=1e-13)
+        o = m.outputs(0.0, np.concatenate([x, np.zeros(n // 2)]), inp)
         fs.append([o["root_M_out"], o["root_M_in"]])
         gap.append([abs(o["mc_M_out"] / o["root_M_out"] - 1), abs(o["mc_M_in"] / o["root_M_in"] - 1)])
     fs, gap = np.array(fs), np.array(gap)
@@ -303,10 +287,10 @@ def test_moment_curvature_converges_to_force_summation():
 
 @pytest.mark.parametrize("n_modes", [1, 3])
 def test_jacobian_kernel_is_exact(n_modes):
-    """_kernel_jac (one pass: strip gradients by exact central differences, projections by the unit states) gives
-    the kernel's q' and the same Jacobian as central differences of whole kernel calls (exact: F is quadratic),
-    compiled and plain, for the linear (L) and the nonlinear system (L + dN/dq)."""
-    from blade_sim.equations import _kernel_jac, _kernel_jac_jit, _kernel_jit
+    """rhs_jac (one pass: strip gradients by exact central differences, projections by the unit states) gives
+    the kernel's q' and the same Jacobian as central differences of whole right-hand sides (exact: F is quadratic),
+    for the linear (L) and the nonlinear system (L + dN/dq); the plain-Python path: test_numba.py."""
+    from blade_sim.model.kernel import rhs_jac
 
     m = mod0(n_modes=n_modes, shadow_amplitude=0.6)
     inp = rated(m, theta_GS=-0.2, inclination=0.2, hub_acc_fa=0.3, hub_vel_ss=0.2)
@@ -317,9 +301,8 @@ def test_jacobian_kernel_is_exact(n_modes):
         u = inp.vector(psi / m.Omega)
         for nl in (0.0, 1.0):
             ref = m.jacobian(psi, q, inp, linear=(nl == 0.0))
-            f_ref = _kernel_jit(psi, q, u, nl, m.data)
-            for f in (_kernel_jac_jit, _kernel_jac):
-                J = np.full((n, n), np.nan)
-                qd = f(psi, q, u, nl, m.data, J)
-                np.testing.assert_allclose(qd, f_ref, rtol=0, atol=1e-13 * np.abs(f_ref).max())
-                np.testing.assert_allclose(J, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+            f_ref = m.rhs(psi, q, inp, linear=(nl == 0.0))
+            J = np.full((n, n), np.nan)
+            qd = rhs_jac(psi, q, u, nl, m.data, J)
+            np.testing.assert_allclose(qd, f_ref, rtol=0, atol=1e-13 * np.abs(f_ref).max())
+            np.testing.assert_allclose(J, ref, rtol=0, atol=1e-12 * np.abs(ref).max())

@@ -13,7 +13,7 @@ import pytest
 from blade_sim.constants import PAPER
 from blade_sim.errors import InputError
 from blade_sim.scenario import load_scenario
-from blade_sim.simulate import Simulator, _rk4, _rk4_jit, simulate_scenario, simulator_for
+from blade_sim.simulate import simulate_scenario, simulator_for
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "mod0_rated.toml"
@@ -40,20 +40,8 @@ def test_periodic_response_settles():
         assert np.max(np.abs(v[2 * n:3 * n + 1] - v[n:2 * n + 1])) < 0.01 * amp, name
 
 
-def test_python_and_numba_integrators_agree():
-    sc = load_scenario(DEFAULT)
-    sim = simulator_for(sc)
-    m = sim.model
-    u = sim.inputs.vector(0.0)
-    out_a = np.empty((10, 20))
-    out_b = np.empty((10, 20))
-    a = _rk4_jit(0.0, 0.0, sim.q, math.radians(1), 50, u, 1.0, m.data, 5, out_a)
-    b = _rk4(0.0, 0.0, sim.q, math.radians(1), 50, u, 1.0, m.data, 5, out_b)
-    np.testing.assert_allclose(a[2], b[2], rtol=0, atol=1e-12 * np.abs(a[2]).max())
-    np.testing.assert_allclose(out_a, out_b, rtol=1e-12, atol=1e-9)
-
-
 def test_cli_simulate_writes_table_and_plot(tmp_path):
+    """The simulate command's smoke test, in a fresh process."""
     out, png = tmp_path / "o.csv", tmp_path / "r.png"
     res = subprocess.run([sys.executable, "-m", "blade_sim", "simulate", str(DEFAULT), "--revs", "2", "--out", str(out),
                           "--plot", str(png)], capture_output=True, text=True, timeout=300)
@@ -68,7 +56,7 @@ def test_cli_simulate_writes_table_and_plot(tmp_path):
 
 BAD_SCENARIOS = [
     ('blade = "builtin:mod0"\n[operating]\nV0 = nan\n', "operating.V0", "finite"),
-    ('blade = "builtin:mod0"\n[operating]\nV0 = 80.0\n', "operating.V0", "[0, 60]"),
+    ('blade = "builtin:mod0"\n[operating]\nV0 = 80.5\n', "operating.V0", "[0, 80]"),  # the input's range
     ('blade = "builtin:mod0"\n[operating]\nV0 = 8.0\nV0_over_tip_speed = 0.1\n', "operating.V0", "either"),
     ('blade = "builtin:mod0"\n[tower_shadow]\namplitude = 1.5\n', "tower_shadow.amplitude", "[0, 1]"),
     ('blade = "builtin:mod0"\n[wind]\nshear_form = "log"\n', "wind.shear_form", "'taylor'"),
@@ -84,23 +72,22 @@ BAD_SCENARIOS = [
 
 
 @pytest.mark.parametrize("text, field, rule", BAD_SCENARIOS)
-def test_bad_scenarios_give_one_clear_line(tmp_path, text, field, rule):
+def test_bad_scenarios_give_one_clear_line(tmp_path, cli, text, field, rule):
     p = tmp_path / "s.toml"
     p.write_text(text)
     with pytest.raises(InputError) as ei:
         load_scenario(p)
     msg = str(ei.value)
     assert field in msg and rule in msg and "\n" not in msg, msg
-    res = subprocess.run([sys.executable, "-m", "blade_sim", "simulate", str(p)], capture_output=True, text=True,
-                         timeout=120)
-    assert res.returncode == 2 and "Traceback" not in res.stderr and field in res.stderr
+    rc, _, err = cli("simulate", p)
+    assert rc == 2 and "Traceback" not in err and field in err
 
 
 def test_gusts_and_shear_forms_change_the_response():
     sc = load_scenario(DEFAULT)
     from dataclasses import replace
 
-    from blade_sim.wind import Gust
+    from blade_sim.model import Gust
 
     base = simulate_scenario(sc, duration=1.0, progress=False)
     g = replace(sc, options=replace(sc.options, gusts=(Gust(2.0, 2 * math.pi * 0.5, 0.0, (0, 0, 1)),)))
@@ -110,28 +97,6 @@ def test_gusts_and_shear_forms_change_the_response():
     exact = simulate_scenario(ex, duration=1.0, progress=False)
     d = np.max(np.abs(exact["tip_flap"] - base["tip_flap"]))
     assert 0 < d < 0.1 * np.ptp(base["tip_flap"])  # the Taylor form is close to the power law, not equal
-
-
-def test_runs_without_numba_and_agrees(tmp_path):
-    """Hide numba: the same functions run uncompiled and give the compiled path's numbers to 1e-12."""
-    code = f"""
-import sys, math, numpy as np
-sys.modules['numba'] = None
-from blade_sim.equations import KERNEL_BACKEND
-assert KERNEL_BACKEND == 'python', KERNEL_BACKEND
-from blade_sim.scenario import load_scenario
-from blade_sim.simulate import simulator_for
-sim = simulator_for(load_scenario({str(DEFAULT)!r}))
-sim.step(0.05)
-np.save({str(tmp_path / 'py.npy')!r}, np.concatenate([sim.get_state(), sim.outputs.values]))
-"""
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr
-    py = np.load(tmp_path / "py.npy")
-    sim = simulator_for(load_scenario(DEFAULT))
-    sim.step(0.05)
-    jit = np.concatenate([sim.get_state(), sim.outputs.values])
-    np.testing.assert_allclose(py, jit, rtol=1e-12, atol=1e-12)
 
 
 def test_warns_beyond_the_linear_lift_range():

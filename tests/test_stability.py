@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from blade_sim.constants import PAPER
-from blade_sim.equilibrium import fundamental
-from blade_sim.errors import InputError
+from blade_sim.errors import InputError, NumericalError
 from blade_sim.identify import identify_one_rev_map
+from blade_sim.periodic import fundamental
 from blade_sim.scenario import load_scenario
 from blade_sim.simulate import Simulator, simulator_for
 from blade_sim.stability import stability, stability_along
@@ -96,7 +96,7 @@ def test_model_free_identification_agrees_with_the_monodromy(rated):
     rng = np.random.default_rng(7)
     T = 2 * math.pi / PAPER.Omega
     samples = []
-    for k in range(m.n_states):
+    for _ in range(m.n_states):
         q0 = st.q0 + 1e-3 * rng.normal(size=m.n_states)
         sim = Simulator(m, inp, q0=q0, induced="fixed", linear=True, max_substep=math.radians(0.25))
         xs = [sim.q]
@@ -117,7 +117,7 @@ def test_model_free_identification_agrees_with_the_monodromy(rated):
 def test_refuses_a_multiplier_near_one_and_warns_when_unstable():
     sc = load_scenario(DEFAULT)
     sim = simulator_for(replace(sc, initial="rest"))
-    with pytest.raises(InputError, match="within .* of 1"):
+    with pytest.raises(NumericalError, match="within .* of 1"):
         stability(sim.model, sim.inputs, min_distance=1.5)  # every multiplier is within 1.5 of 1 here
     with pytest.warns(RuntimeWarning, match="unstable"):  # x_A/l = 0.001: torsion is weakly unstable (no pitch damping)
         stability(sim.model, sim.inputs, linearized=False, n_steps=720)
@@ -134,70 +134,86 @@ def test_linear_and_linearized_monodromy_agree_without_nonlinear_terms():
     np.testing.assert_allclose(FN.Phi, FL.Phi, atol=1e-12)
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "blade_sim", *args], capture_output=True, text=True, timeout=600)
-
-
-def test_cli_stability_json_and_sweep(tmp_path):
+def test_cli_stability_json(tmp_path):
+    """The stability command's smoke test, in a fresh process."""
     import json
 
-    r = run("stability", str(DEFAULT), "--json")
+    r = subprocess.run([sys.executable, "-m", "blade_sim", "stability", str(DEFAULT), "--json"], capture_output=True,
+                       text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert set(d["zeta_linear"]) == {"flap 1", "lag 1", "torsion 1"}
+
+
+def test_cli_stability_sweep(tmp_path, cli):
     out = tmp_path / "s.csv"
-    r = run("stability", str(DEFAULT), "--sweep", "precone_deg=0:7:2", "--out", str(out))
-    assert r.returncode == 0, r.stderr
+    rc, _, err = cli("stability", DEFAULT, "--sweep", "precone_deg=0:7:2", "--out", out)
+    assert rc == 0, err
     assert len(out.read_text().splitlines()) == 3
 
 
 @pytest.mark.parametrize("spec, msg", [("precone_deg=0:7", "NAME=START:STOP:COUNT"),
                                        ("colour=0:1:3", "unknown parameter"),
                                        ("precone_deg=0:70:3", "precone_deg")])
-def test_cli_bad_sweep(spec, msg):
-    r = run("stability", str(DEFAULT), "--sweep", spec)
-    assert r.returncode == 2 and msg in r.stderr and "Traceback" not in r.stderr
+def test_cli_bad_sweep(cli, spec, msg):
+    rc, _, err = cli("stability", DEFAULT, "--sweep", spec)
+    assert rc == 2 and msg in err and "Traceback" not in err
 
 
-def test_sweep_results_do_not_depend_on_the_executor():
-    import concurrent.futures as cf
-
+@pytest.fixture(scope="module")
+def serial_sweep():
+    """A sweep of two wind speeds in this process: the executors' reference."""
     from blade_sim.sweep import _Serial, sweep
 
     vals = [0.08, 0.12]
-    a = sweep(DEFAULT, "V0_over_tip_speed", vals, executor=_Serial(), progress=False, n_steps=360)
-    with cf.ProcessPoolExecutor(max_workers=2) as ex:
+    return vals, sweep(DEFAULT, "V0_over_tip_speed", vals, executor=_Serial(), progress=False, n_steps=360)
+
+
+@pytest.mark.parametrize("executor", ["process pool", "dask"])
+def test_sweep_results_do_not_depend_on_the_executor(serial_sweep, executor):
+    """The same numbers, bit for bit, from the worker processes of a concurrent.futures pool and of a
+    dask.distributed cluster (its client's executor)."""
+    import concurrent.futures as cf
+    import contextlib
+
+    from blade_sim.sweep import sweep
+
+    vals, a = serial_sweep
+    with contextlib.ExitStack() as stack:
+        if executor == "dask":
+            distributed = pytest.importorskip("distributed")
+            cluster = stack.enter_context(distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                                                   dashboard_address=None))
+            ex = stack.enter_context(distributed.Client(cluster)).get_executor()
+        else:
+            ex = stack.enter_context(cf.ProcessPoolExecutor(max_workers=2))
         b = sweep(DEFAULT, "V0_over_tip_speed", vals, executor=ex, progress=False, n_steps=360)
     for lab in a.labels():
         np.testing.assert_array_equal(a.zeta(lab), b.zeta(lab))
         np.testing.assert_array_equal(a.zeta(lab, "linearized"), b.zeta(lab, "linearized"))
 
 
-def test_sweep_on_a_dask_cluster_is_identical():
-    distributed = pytest.importorskip("distributed")
-    from blade_sim.sweep import _Serial, sweep
-
-    vals = [0.09, 0.11]
-    local = sweep(DEFAULT, "V0_over_tip_speed", vals, executor=_Serial(), progress=False, n_steps=360)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-            distributed.Client(cl) as client:
-        dask = sweep(DEFAULT, "V0_over_tip_speed", vals, executor=client.get_executor(), progress=False, n_steps=360)
-    for lab in local.labels():
-        np.testing.assert_array_equal(local.zeta(lab), dask.zeta(lab))
+def expm_test_matrices():
+    """Matrices of norm 1e-3 to 30, badly scaled like the blade's q' = A q (the plain-Python expm is checked on
+    them in test_numba.py)."""
+    rng = np.random.default_rng(0)
+    out = []
+    for scale in (1e-3, 0.3, 3.0, 30.0):
+        M = scale * rng.normal(size=(7, 7))
+        M[3:6, :3] *= 30.0  # stiffness rows
+        out.append(M)
+    return out
 
 
 def test_expm_against_scipy():
+    """The compiled matrix exponential of the Magnus steps."""
     import scipy.linalg
 
-    from blade_sim.equilibrium import _expm, _expm_jit
+    from blade_sim.integrators import expm
 
-    rng = np.random.default_rng(0)
-    for scale in (1e-3, 0.3, 3.0, 30.0):
-        M = scale * rng.normal(size=(7, 7))
-        M[3:6, :3] *= 30.0  # stiffness rows: badly scaled like the blade's q' = A q
+    for M in expm_test_matrices():
         E = scipy.linalg.expm(M)
-        for f in (_expm, _expm_jit):
-            np.testing.assert_allclose(f(M), E, rtol=0, atol=2e-12 * np.abs(E).max())
+        np.testing.assert_allclose(expm(M), E, rtol=0, atol=2e-12 * np.abs(E).max())
 
 
 def test_magnus_is_exact_for_constant_coefficients():
@@ -205,7 +221,7 @@ def test_magnus_is_exact_for_constant_coefficients():
     forced response from rest (int_0^2pi expm(s L) ds) Z, whatever the number of Magnus steps."""
     import scipy.linalg
 
-    from blade_sim.equilibrium import floquet_pair
+    from blade_sim.periodic import floquet_pair
 
     sc = load_scenario(DEFAULT)
     sc = replace(sc, options=replace(sc.options, gravity=False, shadow_amplitude=0.0))
@@ -227,7 +243,7 @@ def test_magnus_and_rk4_agree_on_the_mod0_blade():
     """The two integrators of the monodromy, independent but for the kernel: exponents to 3e-7 (RK4's own error
     at 2880 steps, from the 29.6/rev torsion: (omega h)^6 / 144 a step in |Lambda|), periodic solution to 1e-3 of
     its range, with full tower shadow."""
-    from blade_sim.equilibrium import floquet_pair, periodic_solution
+    from blade_sim.periodic import floquet_pair, periodic_solution
 
     sc = load_scenario(DEFAULT)
     sc = replace(sc, options=replace(sc.options, shadow_amplitude=1.0))

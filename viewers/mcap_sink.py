@@ -40,6 +40,9 @@ from pathlib import Path
 
 import numpy as np
 
+from blade_sim.model.frames import position
+from blade_sim.model.jit import plain
+
 __all__ = ["McapSink", "scene_stations", "TOPICS", "SAMPLE_TOPICS", "PLOT_FIELDS", "FORMAT_VERSION", "SCENE_UPDATE_SCHEMA",
            "SCENE_SCHEMA_SOURCE", "encode_f8"]
 
@@ -200,8 +203,7 @@ def _render_scene(base, offs, width, d, psi, q, x0, flap, lag, e1, cb, sb, tn, l
             for i in range(N):
                 w += q[f, i] * flap[i, k]
                 v += q[f, N + i] * lag[i, k]
-            rad = e1 + x0[k] * cb - w * sb
-            px, py, pz = cp * rad - sp * v, sp * rad + cp * v, x0[k] * sb + w * cb
+            px, py, pz = position(x0[k], v, w, cp, sp, cb, sb, e1)
             if not (np.isfinite(px) and np.isfinite(py) and np.isfinite(pz)):
                 ok[f] = False
                 break
@@ -1393,8 +1395,7 @@ class McapSink:
         w = s * self._l * (q[:, :N] @ self._flap)  # (n, K)
         v = -s * self._l * (q[:, N:2 * N] @ self._lag)
         cp, sp = np.cos(psi)[:, None], np.sin(psi)[:, None]
-        rad = self._e1 + self._x0 * self._cb - w * self._sb  # along the radial unit vector x
-        return np.stack([cp * rad - sp * v, sp * rad + cp * v, self._x0 * self._sb + w * self._cb], axis=-1)
+        return np.stack(plain(position)(self._x0, v, w, cp, sp, self._cb, self._sb, self._e1), axis=-1)
 
     # --- schemas ---
     def _schemas(self, info):

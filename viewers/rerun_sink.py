@@ -32,6 +32,9 @@ import warnings
 
 import numpy as np
 
+from blade_sim.model.frames import position
+from blade_sim.model.jit import plain
+
 __all__ = ["RerunSink", "write_rrd", "strip_stations", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
 # entity -> its series: (output name, series label with unit), one instance of Scalars each. One entity, so that a
@@ -167,10 +170,7 @@ class RerunSink:
         self._e1 = float(info.hub_offset)
         sc = self.display_scale
         self._flap_s, self._lag_s = sc * self._flap, sc * self._lag
-        self._rad0 = self._e1 + self._x0 * self._cb  # (K,) undeflected, along x
-        self._z0 = self._x0 * self._sb  # (K,) along Z
-        self._ends_r = np.array([self._e1, self._rad0[-1]])  # undeformed axis: root and tip, along x and Z
-        self._ends_z = np.array([0.0, self._z0[-1]])
+        self._ends_x = np.array([0.0, self._x0[-1]])  # undeformed axis: root and tip
         self._static(info)
 
     def write(self, batch) -> None:
@@ -304,19 +304,12 @@ class RerunSink:
         N = self._N
         w = q[:, :N] @ self._flap_s  # (m, K) flap, along e_z (times display_scale)
         v = q[:, N:2 * N] @ self._lag_s  # lag, along y
-        # r = e1 x + x0 e_x + v y + w e_z with x = (c, s, 0), y = (-s, c, 0), e_x = cb x + sb Z, e_z = -sb x + cb Z
-        rad = self._rad0 - w * self._sb  # along x
         K = len(self._x0)
         pts = np.empty((m, K, 3), dtype=np.float32)
-        pts[:, :, 0] = cp * rad - sp * v
-        pts[:, :, 1] = sp * rad + cp * v
-        np.multiply(w, self._cb, out=w)
-        w += self._z0
-        pts[:, :, 2] = w
+        pts[:, :, 0], pts[:, :, 1], pts[:, :, 2] = plain(position)(self._x0, v, w, cp, sp, self._cb, self._sb, self._e1)
         ends = np.empty((m, 2, 3), dtype=np.float32)
-        ends[:, :, 0] = cp * self._ends_r
-        ends[:, :, 1] = sp * self._ends_r
-        ends[:, :, 2] = self._ends_z
+        ends[:, :, 0], ends[:, :, 1], ends[:, :, 2] = plain(position)(self._ends_x, 0.0, 0.0, cp, sp, self._cb, self._sb,
+                                                                      self._e1)
         sidx = [rr.TimeColumn("sim_time", duration=ts), rr.TimeColumn("revolution", sequence=self._rev(ps))]
         desc = rr.LineStrips3D.descriptor_strips()
         for e, p in (("blade/elastic_axis", pts), ("blade/undeformed", ends)):

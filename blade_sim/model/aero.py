@@ -9,7 +9,8 @@ definition (compiled into the equations of motion); ``strip_loads`` is its conve
 With alpha_e = theta_G + phi + phi_i small, sin(alpha_e) replaces alpha_e (the paper's statement after Eq. 19), so
 the lift L = rho a b U^2 sin(alpha_e) and its components need no square root:
     S = U sin(alpha_e) = -U_T sin(theta) + U_P cos(theta),  C = U cos(alpha_e) = -U_T cos(theta) - U_P sin(theta)
-    lift along e'_y: rho a b U_P S,  along e'_z: -rho a b U_T S,  moment about e'_x: x_A L cos(alpha_e) = rho a b x_A S C.
+    lift along e'_y: rho a b U_P S,  along e'_z: -rho a b U_T S,
+    moment about e'_x: x_A L cos(alpha_e) = rho a b x_A S C.
 The drag D = rho b U^2 Cd0 acts along the relative velocity; following the paper it is kept only in the lag force,
 with the resultant speed U = f2 |U_T| (f2 from the rigid rotor): D_y = rho b Cd0 f2 |U_T| U_T = -rho b Cd0 f2 U_T^2.
 

@@ -13,7 +13,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-
 __all__ = ["KernelData", "assemble"]
 
 

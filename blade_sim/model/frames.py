@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from .jit import kernel
 
-__all__ = ["ground_to_blade", "blade_to_ground"]
+__all__ = ["ground_to_blade", "blade_to_ground", "position"]
 
 
 @kernel
@@ -32,3 +32,11 @@ def blade_to_ground(ex, ey, ez, cp, sp, cb, sb):
     Y = ex * sp * cb + ey * cp - ez * sp * sb
     Z = ex * sb + ez * cb
     return X, Y, Z
+
+
+@kernel
+def position(x, v, w, cp, sp, cb, sb, e1):
+    """Ground-frame position (X, Y, Z) of the point at x along the undeformed elastic axis deflected by v (along
+    e_y) and w (along e_z), the hub centre at the origin and the root at e1 along the rotating x."""
+    X, Y, Z = blade_to_ground(x, v, w, cp, sp, cb, sb)
+    return X + e1 * cp, Y + e1 * sp, Z

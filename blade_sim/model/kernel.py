@@ -1,10 +1,11 @@
-"""The right-hand side q' = Z(psi) + L(psi) q + N(q, psi) of the coupled flap-lag-torsion equations (the paper's Eq. 23),
-its exact Jacobian, and the outputs' generalized forces: the one compiled home of the model's equations.
+"""The right-hand side q' = Z(psi) + L(psi) q + N(q, psi) of the coupled flap-lag-torsion equations (the paper's
+Eq. 23) and its exact Jacobian: the one compiled home of the model's equations.
 
 Degrees of freedom (Eq. 22): w = l eta_i(x) g_i, v = -l gamma_i(x) h_i, phi = phi_i(x) f_i with the uncoupled rotating
 modes of ``blade_sim.modes`` (tip value 1; ``blade_sim.model.kinematics``): g is the tip flap deflection / l
-(downwind positive), h the tip lag deflection / l (positive against the rotation), f the tip elastic twist (rad, nose up, i.e. raising the angle of
-attack). The state is q = [g (N), h (N), f (N), g', h', f'] with ' = d/dpsi, psi = Omega t.
+(downwind positive), h the tip lag deflection / l (positive against the rotation), f the tip elastic twist (rad,
+nose up, i.e. raising the angle of attack). The state is q = [g (N), h (N), f (N), g', h', f'] with ' = d/dpsi,
+psi = Omega t.
 
 Each generalized equation is the virtual work of the blade's loads on one mode, divided by M_b Omega^2 l^2, so
 M_bar x'' = F(x, x', psi) with M_bar = diag(int m eta^2 dx / M_b, int m gamma^2 dx / M_b, int m k_m^2 phi^2 dx /

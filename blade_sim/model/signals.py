@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
-__all__ = ["Signal", "INPUTS", "OUTPUTS", "INPUT_NAMES", "INPUT_UNITS", "OUTPUT_NAMES", "OUTPUT_UNITS", "Input", "Output",
-           "STATE_DOFS", "state_names", "signal"]
+__all__ = ["Signal", "INPUTS", "OUTPUTS", "INPUT_NAMES", "INPUT_UNITS", "OUTPUT_NAMES", "OUTPUT_UNITS", "Input",
+           "Output", "STATE_DOFS", "state_names", "signal"]
 
 
 @dataclass(frozen=True)
