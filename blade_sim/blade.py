@@ -210,25 +210,13 @@ def blade_from_dict(data: dict, source: str = "<blade>") -> Blade:
     if ("stations" in data) == ("uniform" in data):
         raise InputError(src, "stations", "give exactly one of the tables [stations] or [uniform]")
     if "stations" in data:
-        st = data["stations"]
-        if not isinstance(st, dict):
-            raise InputError(src, "stations", "must be a table")
-        _check_keys(src, "stations", st, {"r", *_REQUIRED, *_OPTIONAL})
-        for k in ("r", *_REQUIRED):
-            if k not in st:
-                raise InputError(src, f"stations.{k}", "missing required field")
+        st = _table(src, data, "stations", "r")
         r = _numbers(src, "stations.r", st["r"])
         vals = {k: _numbers(src, f"stations.{k}", st[k]) for k in _REQUIRED}
         for k in _OPTIONAL:
             vals[k] = _numbers(src, f"stations.{k}", st[k]) if k in st else np.zeros_like(r)
     else:
-        un = data["uniform"]
-        if not isinstance(un, dict):
-            raise InputError(src, "uniform", "must be a table")
-        _check_keys(src, "uniform", un, {"length", *_REQUIRED, *_OPTIONAL})
-        for k in ("length", *_REQUIRED):
-            if k not in un:
-                raise InputError(src, f"uniform.{k}", "missing required field")
+        un = _table(src, data, "uniform", "length")
         length = _number(src, "uniform.length", un["length"])
         if not (math.isfinite(length) and length > 0):
             raise InputError(src, "uniform.length", f"must be > 0 m, got {length!r}")
@@ -243,6 +231,19 @@ def blade_from_dict(data: dict, source: str = "<blade>") -> Blade:
         except InputError as e:
             raise InputError(src, e.field.replace("stations.", "uniform.").split("[")[0], e.rule) from None
     return _assemble(name, r, vals, hub_offset, precone, src)
+
+
+def _table(src, data: dict, name: str, first: str) -> dict:
+    """The section table ``name`` of a blade file ([stations] or [uniform]), its keys checked: ``first`` (r or
+    length) and the required properties present, nothing unknown."""
+    t = data[name]
+    if not isinstance(t, dict):
+        raise InputError(src, name, "must be a table")
+    _check_keys(src, name, t, {first, *_REQUIRED, *_OPTIONAL})
+    for k in (first, *_REQUIRED):
+        if k not in t:
+            raise InputError(src, f"{name}.{k}", "missing required field")
+    return t
 
 
 def _assemble(name, r, vals, hub_offset, precone, src) -> Blade:

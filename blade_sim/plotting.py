@@ -138,14 +138,19 @@ def plot_trim(tc, tc0, path):
     bad = np.array([s != "trimmed" for s in tc.status])
     if bad.any():
         ax.plot(tc.V0_bar[bad], np.zeros(bad.sum()), "rx", label="untrimmable (Betz): max power below 133 kW")
-    ax.axhline(0, color="0.6", lw=0.7)
     ax.axvline(0.10, color="0.6", lw=0.7, ls=":")
-    ax.set_xlabel("V0 / (Omega R)")
-    ax.set_ylabel("theta_GS (deg)")
-    ax.set_title("Fig. 4: constant-power (133 kW) trim, rigid blade")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _finish(ax, "V0 / (Omega R)", "theta_GS (deg)", "Fig. 4: constant-power (133 kW) trim, rigid blade", 8)
     return _save(fig, path)
+
+
+def _finish(ax, xlabel, ylabel, title, fontsize):
+    """The zero line, labels, title, grid and legend of a paper figure's axes."""
+    ax.axhline(0, color="0.6", lw=0.7)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=fontsize)
 
 
 def plot_paper_fig5(rows, path):
@@ -155,12 +160,7 @@ def plot_paper_fig5(rows, path):
     for ax, (i, name) in zip(axes, ((1, "flap"), (3, "lag"), (5, "torsion"))):
         ax.plot(rows[:, 0], rows[:, i], "--o", ms=3, label="linear")
         ax.plot(rows[:, 0], rows[:, i + 1], "-s", ms=3, label="linearized")
-        ax.axhline(0, color="0.6", lw=0.7)
-        ax.set_title(name)
-        ax.set_xlabel("x_A / l")
-        ax.set_ylabel("zeta / Omega")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _finish(ax, "x_A / l", "zeta / Omega", name, 8)
     fig.suptitle("Fig. 5: effect of the aerodynamic offset, V0/(Omega R) = 0.10, trimmed")
     return _save(fig, path)
 
@@ -173,12 +173,7 @@ def plot_paper_lag(rows, precones, path, what):
         c = f"C{k}"
         ax.plot(rows[:, 0], rows[:, 1 + 2 * k], "--", color=c, label=f"beta_p = {b} deg, linear")
         ax.plot(rows[:, 0], rows[:, 2 + 2 * k], "-", color=c, marker="o", ms=3, label=f"beta_p = {b} deg, linearized")
-    ax.axhline(0, color="0.6", lw=0.7)
-    ax.set_xlabel("V0 / (Omega R)")
-    ax.set_ylabel("lag zeta / Omega")
-    ax.set_title(f"lag stability, {what}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _finish(ax, "V0 / (Omega R)", "lag zeta / Omega", f"lag stability, {what}", 7)
     return _save(fig, path)
 
 

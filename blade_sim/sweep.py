@@ -33,21 +33,15 @@ __all__ = ["SweepResult", "sweep", "parse_sweep", "scenario_with", "analyze_poin
 
 CROSSING_WARN = 0.05  # min |1 - Lambda| below which a point is flagged as near a per-rev crossing
 
-# name -> (table, key, keys it replaces)
-SWEEP_NAMES = {
-    "V0_over_tip_speed": ("operating", "V0_over_tip_speed", ("V0",)),
-    "V0": ("operating", "V0", ("V0_over_tip_speed",)),
-    "theta_GS_deg": ("operating", "theta_GS_deg", ()),
-    "inclination_deg": ("operating", "inclination_deg", ()),
-    "precone_deg": ("rotor", "precone_deg", ()),
-    "speed_rpm": ("rotor", "speed_rpm", ()),
-    "x_A_over_l": ("model", "x_A_over_l", ("x_A",)),
-    "x_A": ("model", "x_A", ("x_A_over_l",)),
-    "n_modes": ("model", "n_modes", ()),
-    "shadow_amplitude": ("tower_shadow", "amplitude", ()),
-    "shadow_half_width_deg": ("tower_shadow", "half_width_deg", ()),
-    "shear_exponent": ("wind", "shear_exponent", ()),
-}
+# name -> (table, key, keys it replaces): the scenario key of that name, but for the tower shadow's
+_KEYS = {"shadow_amplitude": "amplitude", "shadow_half_width_deg": "half_width_deg"}
+_REPLACES = {"V0_over_tip_speed": ("V0",), "V0": ("V0_over_tip_speed",), "x_A_over_l": ("x_A",), "x_A": ("x_A_over_l",)}
+SWEEP_NAMES = {name: (table, _KEYS.get(name, name), _REPLACES.get(name, ())) for table, names in (
+    ("operating", ("V0_over_tip_speed", "V0", "theta_GS_deg", "inclination_deg")),
+    ("rotor", ("precone_deg", "speed_rpm")),
+    ("model", ("x_A_over_l", "x_A", "n_modes")),
+    ("tower_shadow", ("shadow_amplitude", "shadow_half_width_deg")),
+    ("wind", ("shear_exponent",))) for name in names}
 
 
 def _locate(name: str):
@@ -305,7 +299,7 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
             tasks = n_workers * max(1, round(per_point * len(todo) / (0.05 * n_workers)))
             chunk = chunk or max(1, math.ceil(len(todo) / tasks))
         else:
-            executor = _Serial()
+            executor = SerialExecutor()
             chunk = 1
             for i in todo:  # here, sharing the first point's model
                 rows[i] = analyze_point(text, source, name, values[i], trimmed, linearized, n_steps, _models=models,
@@ -341,7 +335,7 @@ POOL_STARTUP = 2.0  # s: start-up of a spawned process pool's workers (interpret
 POOL_STARTUP_FORK = 0.05  # s: the same for forked workers (they inherit the loaded modules), measured 20-45 ms
 
 
-class _Serial(cf.Executor):
+class SerialExecutor(cf.Executor):
     """An executor that runs each call at once in this process."""
 
     def submit(self, fn, *args, **kwargs):
