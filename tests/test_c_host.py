@@ -7,7 +7,6 @@ fmu/host/README.md for how a host has to load a pythonfmu FMU.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
 import shutil
@@ -35,13 +34,6 @@ pytestmark = [
 TOWER_OUT = {10: "x_fa", 11: "v_fa", 12: "a_fa", 13: "x_ss", 14: "v_ss", 15: "a_ss"}
 
 
-def _load_build_module():
-    spec = importlib.util.spec_from_file_location("fmu_external_build", ROOT / "fmu" / "external" / "build.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
     out = tmp_path_factory.mktemp("host") / "fmi2_host"
@@ -53,10 +45,9 @@ def host(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def tower(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("tower")
-    fmu = _load_build_module().build_external("Tower", tmp)
-    return fmu, Path(extract(str(fmu), unzipdir=str(tmp / "unzipped")))
+def tower(tmp_path_factory, external_fmus):
+    fmu = external_fmus["Tower"]
+    return fmu, Path(extract(str(fmu), unzipdir=str(tmp_path_factory.mktemp("tower") / "unzipped")))
 
 
 def run_host(host, unzipdir, model_id, n, h, args=(), env=None, every=None):
@@ -197,15 +188,16 @@ def test_host_without_libpython_fails_cleanly(host, numpy_slave):
     assert "undefined symbol" in p.stderr  # the Python C-API symbols pythonfmu leaves unresolved
 
 
-def test_host_runs_bladesim_1000_steps_and_exits_cleanly(host, tmp_path):
+@pytest.mark.slow
+def test_host_runs_bladesim_1000_steps_and_exits_cleanly(host, bladesim_fmu, tmp_path):
     """BladeSim.fmu through the C host: 1000 steps of 10 ms, exit status 0, outputs equal to fmpy's."""
     if _libpython() is None:
         pytest.skip("this Python has no shared libpython to load into the C host")
     from fmpy import read_model_description, simulate_fmu
 
-    from fmu.build import build_fmu, warm_cache
+    from fmu.build import warm_cache
 
-    fmu = build_fmu(tmp_path / "BladeSim.fmu")
+    fmu = bladesim_fmu
     warm_cache(fmu)  # numba's first compilation on a machine, outside the host's timeout
     unz = Path(extract(str(fmu), unzipdir=str(tmp_path / "unzipped")))
     md = read_model_description(str(fmu))

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,14 +13,14 @@ import pytest
 pytest.importorskip("fmpy")
 pytest.importorskip("pythonfmu")
 
+ROOT = Path(__file__).resolve().parents[1]
 NO_CONTROL = {"controller.Kp": 0.0, "controller.Ki": 0.0}  # theta_GS stays 0
 
 
 @pytest.fixture(scope="module")
-def ssp(tmp_path_factory):
-    from fmu.cosim import build_ssp
-
-    return build_ssp(tmp_path_factory.mktemp("ssp") / "Mod0Rotor.ssp")
+def ssp(rotor_ssp):
+    """The session's Mod0Rotor.ssp (tests/conftest.py)."""
+    return rotor_ssp
 
 
 def test_ssp_reads_in_fmpy_and_runs_in_its_runner(ssp):
@@ -47,8 +50,8 @@ def test_stiff_tower_gives_the_standalone_blade(ssp):
     change with an acceleration of the force change over its modal mass, whatever its stiffness.)"""
     from dataclasses import replace
 
-    from blade_sim.equations import Inputs, build_model
-    from blade_sim.equilibrium import periodic_solution
+    from blade_sim.model import Inputs, build_model
+    from blade_sim.periodic import periodic_solution
     from blade_sim.scenario import scenario_from_dict
     from blade_sim.simulate import Simulator
     from fmu.cosim import cosimulate
@@ -100,15 +103,14 @@ def test_added_mass_loop_limits_explicit_coupling(ssp):
             cosimulate(ssp, 1.0, h, parameters=light)
 
 
-def test_crosscheck_files_resimulate_within_tolerance(tmp_path):
+def test_crosscheck_files_resimulate_within_tolerance(bladesim_fmu, tmp_path):
     from fmpy import simulate_fmu
     from fmpy.cross_check import validate_result
     from fmpy.util import read_csv, read_ref_opt_file
 
-    from fmu.build import build_fmu
     from fmu.crosscheck import write_crosscheck
 
-    fmu = build_fmu(tmp_path / "BladeSim.fmu")
+    fmu = bladesim_fmu
     write_crosscheck(tmp_path)
     opt = read_ref_opt_file(str(tmp_path / "BladeSim_ref.opt"))
     inputs = read_csv(str(tmp_path / "BladeSim_in.csv"))
@@ -119,3 +121,39 @@ def test_crosscheck_files_resimulate_within_tolerance(tmp_path):
     for name in ref.dtype.names[1:]:
         scale = np.abs(ref[name]).max()
         assert np.max(np.abs(res[name] - ref[name])) <= opt["RelTol"] * scale, name
+
+
+def _blade_sim(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "blade_sim", *args], capture_output=True, text=True, timeout=900,
+                          cwd=cwd)
+
+
+@pytest.mark.slow
+def test_cli_fmu_ssp_builds_the_rotor_system(tmp_path):
+    """The ``fmu ssp`` command in a fresh process: it builds the three FMUs there and zips the system."""
+    from fmpy.ssp.ssd import read_ssd
+
+    out = tmp_path / "rotor.ssp"
+    r = _blade_sim("fmu", "ssp", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    ssd = read_ssd(str(out), validate=True)
+    assert {c.name for c in ssd.system.elements} == {"b1", "b2", "tower", "controller"}
+
+
+def test_cli_cosim_of_an_ssp(ssp, tmp_path):
+    """The ``cosim`` command in a fresh process, on the session's SSP: a table of every signal and the summary."""
+    out = tmp_path / "cosim.csv"
+    r = _blade_sim("cosim", str(ssp), "--stop", "0.1", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "master runner" in r.stdout and "b1.tip_flap" in r.stdout and "tower.x_fa" in r.stdout
+    head = out.read_text().splitlines()
+    assert len(head) == 12 and "b2.tip_flap" in head[0]  # the header and t = 0 .. 0.1 s at 10 ms
+
+
+@pytest.mark.slow
+def test_cli_cosim_of_the_cosimulation_scenario_builds_its_ssp(tmp_path):
+    """``cosim`` on scenarios/mod0_rotor_cosim.toml as it is (ssp = "build": the FMUs and the SSP are built in that
+    process), from a folder outside the checkout."""
+    r = _blade_sim("cosim", str(ROOT / "scenarios" / "mod0_rotor_cosim.toml"), "--stop", "0.05", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Mod0Rotor.ssp: master runner" in r.stdout and "controller.theta_GS" in r.stdout

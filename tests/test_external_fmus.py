@@ -1,7 +1,7 @@
 """The hand-written C source FMUs of fmu/external (Tower, PitchController).
 
-Both are built once per module (fmu/external/build.py: fmpy's CMake build support with gcc,
-or gcc directly) into pytest's tmp dir, validated with fmpy (source and binary FMU), simulated
+Both are built once per test session (tests/conftest.py, with fmu/external/build.py: fmpy's CMake build
+support with gcc, or gcc directly) into pytest's tmp dir, validated with fmpy (source and binary FMU), simulated
 with fmpy.simulate_fmu and driven step by step through fmpy's FMU2Slave.
 """
 
@@ -50,9 +50,9 @@ PC = dict(P_set=0, Kp=1, Ki=2, theta_min=3, theta_max=4, theta0=5, T_filt=6, P_1
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    out = tmp_path_factory.mktemp("external_fmus")
-    return {name: build.build_external(name, out) for name in build.NAMES}
+def fmus(external_fmus):
+    """The session's Tower.fmu and PitchController.fmu (tests/conftest.py)."""
+    return external_fmus
 
 
 @pytest.fixture(scope="module")
@@ -312,7 +312,7 @@ def test_controller_integral_removes_constant_error(slave):
     s.init(P_1=P0, P_2=P0)
     h = 0.02
     p_sum, p_filt = [], []
-    for n in range(10000):  # 200 s
+    for _ in range(10000):  # 200 s
         th, = s.get("theta_GS")
         ripple = 8e3 * math.sin(2 * math.pi * 0.7 * s.t)  # zero-mean 1/rev ripple of a blade
         P = (P0 + G * th + ripple, P0 + G * th - 0.5 * ripple)

@@ -7,7 +7,6 @@ import re
 import shutil
 import subprocess
 import sys
-from ctypes import byref
 from dataclasses import replace
 from pathlib import Path
 
@@ -19,23 +18,16 @@ pytest.importorskip("pythonfmu")
 
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks  # noqa: E402
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  # noqa: E402
 
-from blade_sim.equations import Inputs, build_model  # noqa: E402
-from blade_sim.equilibrium import periodic_solution  # noqa: E402
-from blade_sim.loads import OUTPUT_NAMES  # noqa: E402
+from blade_sim.model import Inputs, build_model  # noqa: E402
+from blade_sim.model.signals import OUTPUT_NAMES  # noqa: E402
+from blade_sim.periodic import periodic_solution  # noqa: E402
 from blade_sim.scenario import scenario_from_dict  # noqa: E402
 from blade_sim.simulate import Simulator  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
-    from fmu.build import build_fmu
-
-    return build_fmu(tmp_path_factory.mktemp("fmu") / "BladeSim.fmu")
-
-
-def _instance(fmu_path, name, msgs):
+def _instance(fmu, name, msgs):
     def logger(env, inst, status, category, message):
         msgs.append((status, message.decode()))
 
@@ -43,7 +35,7 @@ def _instance(fmu_path, name, msgs):
     cb.logger = fmi2CallbackLoggerTYPE(logger)
     cb.allocateMemory = defaultCallbacks.allocateMemory
     cb.freeMemory = defaultCallbacks.freeMemory
-    unz = extract(str(fmu_path))
+    unz = extract(str(fmu))
     md = read_model_description(unz)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     s = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier="BladeSim", instanceName=name)
@@ -52,11 +44,11 @@ def _instance(fmu_path, name, msgs):
     return s, vr, unz
 
 
-def test_valid_and_model_structure(fmu_path):
+def test_valid_and_model_structure(bladesim_fmu):
     from fmpy.validation import validate_fmu
 
-    assert validate_fmu(str(fmu_path)) == []
-    md = read_model_description(str(fmu_path))
+    assert validate_fmu(str(bladesim_fmu)) == []
+    md = read_model_description(str(bladesim_fmu))
     assert md.coSimulation.canGetAndSetFMUstate
     assert md.version == "0.1.0"
     names = {v.name: v for v in md.modelVariables}
@@ -81,7 +73,7 @@ def direct_simulator():
 
 
 @pytest.mark.parametrize("use_numba", [True, False])
-def test_outputs_equal_the_direct_simulator(fmu_path, use_numba):
+def test_outputs_equal_the_direct_simulator(bladesim_fmu, use_numba):
     sim = direct_simulator()
     rng = np.random.default_rng(2)
     inputs = [Inputs(V0=8.0 + rng.normal(), theta_GS=0.01 * rng.normal(), hub_acc_fa=0.2 * rng.normal(),
@@ -90,7 +82,7 @@ def test_outputs_equal_the_direct_simulator(fmu_path, use_numba):
     for u in inputs:  # the outputs with the new inputs before the step (direct feedthrough), then after it
         ref_before.append(sim.outputs_with(u).values.copy())
         ref.append(sim.step(0.01, u).values.copy())
-    s, vr, unz = _instance(fmu_path, "b1", [])
+    s, vr, unz = _instance(bladesim_fmu, "b1", [])
     s.setBoolean([vr["use_numba"]], [use_numba])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
@@ -114,8 +106,8 @@ def test_outputs_equal_the_direct_simulator(fmu_path, use_numba):
         assert np.max(np.abs(g - r) / scale) < 1e-12
 
 
-def test_fmu_state_replays_bit_identically(fmu_path):
-    s, vr, unz = _instance(fmu_path, "b", [])
+def test_fmu_state_replays_bit_identically(bladesim_fmu):
+    s, vr, unz = _instance(bladesim_fmu, "b", [])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -146,9 +138,9 @@ def test_fmu_state_replays_bit_identically(fmu_path):
     assert a == b  # bit-identical
 
 
-def test_bad_input_is_logged_and_discarded_without_crashing(fmu_path):
+def test_bad_input_is_logged_and_discarded_without_crashing(bladesim_fmu):
     msgs = []
-    s, vr, unz = _instance(fmu_path, "bad", msgs)
+    s, vr, unz = _instance(bladesim_fmu, "bad", msgs)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -216,10 +208,10 @@ shutil.rmtree(unz, ignore_errors=True)
 """
 
 
-def _run_fmu(fmu_path, tmp_path, start=None, env=None, prelude=""):
+def _run_fmu(fmu, tmp_path, start=None, env=None, prelude=""):
     script = tmp_path / "run_fmu.py"
     script.write_text(prelude + _RUN_FMU)
-    code = f"import sys; sys.argv = ['x', {str(fmu_path)!r}, {repr(start or {})!r}]; " \
+    code = f"import sys; sys.argv = ['x', {str(fmu)!r}, {repr(start or {})!r}]; " \
            f"exec(open({str(script)!r}).read())"
     out = _fresh_process(code, tmp_path, env)
     logs = [line for line in out.splitlines() if line.startswith("LOG")]
@@ -230,13 +222,13 @@ def _run_fmu(fmu_path, tmp_path, start=None, env=None, prelude=""):
     return out, logs, package
 
 
-def test_simulate_fmu_in_a_fresh_process_uses_the_bundled_package(fmu_path, tmp_path):
+def test_simulate_fmu_in_a_fresh_process_uses_the_bundled_package(bladesim_fmu, tmp_path):
     """Outside the repository, in a new interpreter, the FMU's own copy of blade_sim runs it: the copy of its
     resources in the user's cache (XDG_CACHE_HOME/blade-sim/<version>-<hash>)."""
     code = f"""
 import sys
 from fmpy import simulate_fmu
-res = simulate_fmu({str(fmu_path)!r}, stop_time=0.5, step_size=0.01, output=['tip_flap', 'hub_FZ', 'azimuth'],
+res = simulate_fmu({str(bladesim_fmu)!r}, stop_time=0.5, step_size=0.01, output=['tip_flap', 'hub_FZ', 'azimuth'],
                    start_values={{'use_numba': False}})
 import blade_sim
 print(blade_sim.__file__)
@@ -251,8 +243,9 @@ print(res['azimuth'][-1], res['hub_FZ'][-1])
     assert 5e3 < fz < 2e4  # the rated thrust share of one blade, about 11 kN
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
-def test_python_hosts_exit_without_pythonfmus_double_release(fmu_path, tmp_path):
+def test_python_hosts_exit_without_pythonfmus_double_release(bladesim_fmu, tmp_path):
     """pythonfmu 0.7.0 releases its interpreter state twice at process exit (its issue #228, fmu/host/README.md),
     which aborts a Python host at random ("corrupted double-linked list"). The slave resets that state from an
     atexit handler; under valgrind the invalid access in finalizePythonInterpreter is gone. The control run drops
@@ -260,7 +253,8 @@ def test_python_hosts_exit_without_pythonfmus_double_release(fmu_path, tmp_path)
     code = f"""
 import atexit, sys
 from fmpy import simulate_fmu
-simulate_fmu({str(fmu_path)!r}, stop_time=0.02, step_size=0.01, output=['azimuth'], start_values={{'use_numba': False}})
+simulate_fmu({str(bladesim_fmu)!r}, stop_time=0.02, step_size=0.01, output=['azimuth'],
+             start_values={{'use_numba': False}})
 if sys.argv[1] == "control":
     atexit._clear()
 print("SIMULATED", flush=True)
@@ -284,7 +278,8 @@ print("SIMULATED", flush=True)
     assert runs["guarded"].returncode == 0
 
 
-def test_numba_kernels_compile_once_and_load_from_the_cache_later(fmu_path, tmp_path):
+@pytest.mark.slow
+def test_numba_kernels_compile_once_and_load_from_the_cache_later(bladesim_fmu, tmp_path):
     """The default (use_numba = true): the first instantiation compiles into the cache, a later one, from another
     extraction of the FMU, loads everything from it (numba's cache log: loaded, nothing saved). A scenario starting
     at rest keeps the compilation to the step and outputs kernels."""
@@ -292,32 +287,32 @@ def test_numba_kernels_compile_once_and_load_from_the_cache_later(fmu_path, tmp_
     scen = tmp_path / "rest.toml"
     scen.write_text('blade = "builtin:mod0"\n\n[simulation]\ninitial = "rest"\n')
     env = {"XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_DEBUG_CACHE": "1"}
-    first, logs1, pkg1 = _run_fmu(fmu_path, tmp_path, {"scenario": str(scen)}, env)
+    first, logs1, pkg1 = _run_fmu(bladesim_fmu, tmp_path, {"scenario": str(scen)}, env)
     assert "data saved" in first
-    second, logs2, pkg2 = _run_fmu(fmu_path, tmp_path, {"scenario": str(scen)}, env)
+    second, logs2, pkg2 = _run_fmu(bladesim_fmu, tmp_path, {"scenario": str(scen)}, env)
     assert pkg1 == pkg2 and Path(pkg1).is_relative_to(tmp_path / "cache" / "blade-sim")
     assert "data loaded" in second and "data saved" not in second
     assert not [m for m in logs1 + logs2 if "numpy kernels" in m]
 
 
-def test_an_unwritable_cache_falls_back_to_the_numpy_kernels(fmu_path, tmp_path):
+def test_an_unwritable_cache_falls_back_to_the_numpy_kernels(bladesim_fmu, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("")
-    _, logs, package = _run_fmu(fmu_path, tmp_path, env={"BLADE_SIM_CACHE_DIR": str(blocker / "cache")})
+    _, logs, package = _run_fmu(bladesim_fmu, tmp_path, env={"BLADE_SIM_CACHE_DIR": str(blocker / "cache")})
     assert "resources" in package
     assert any("cannot write the kernel cache" in m and "numpy kernels" in m for m in logs)
 
 
-def test_a_host_without_numba_runs_the_numpy_kernels(fmu_path, tmp_path):
-    _, logs, package = _run_fmu(fmu_path, tmp_path, env={"XDG_CACHE_HOME": str(tmp_path / "cache")},
+def test_a_host_without_numba_runs_the_numpy_kernels(bladesim_fmu, tmp_path):
+    _, logs, package = _run_fmu(bladesim_fmu, tmp_path, env={"XDG_CACHE_HOME": str(tmp_path / "cache")},
                                 prelude="import sys\nsys.modules['numba'] = None\n")
     assert Path(package).is_relative_to(tmp_path / "cache")
     assert any("numba is not installed" in m for m in logs)
 
 
-def test_unknown_scenario_file_is_reported_and_discards(fmu_path):
+def test_unknown_scenario_file_is_reported_and_discards(bladesim_fmu):
     msgs = []
-    s, vr, unz = _instance(fmu_path, "nofile", msgs)
+    s, vr, unz = _instance(bladesim_fmu, "nofile", msgs)
     s.setString([vr["scenario"]], ["/no/such/scenario.toml"])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
@@ -330,10 +325,10 @@ def test_unknown_scenario_file_is_reported_and_discards(fmu_path):
     shutil.rmtree(unz, ignore_errors=True)
 
 
-def test_a_diverging_step_is_discarded_with_the_reason(fmu_path):
+def test_a_diverging_step_is_discarded_with_the_reason(bladesim_fmu):
     """The aerodynamic centre far ahead of the elastic axis makes the torsion mode diverge (no pitch damping)."""
     msgs = []
-    s, vr, unz = _instance(fmu_path, "diverge", msgs)
+    s, vr, unz = _instance(bladesim_fmu, "diverge", msgs)
     s.setReal([vr["x_A_over_l"]], [0.05])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
@@ -349,17 +344,31 @@ def test_a_diverging_step_is_discarded_with_the_reason(fmu_path):
     shutil.rmtree(unz, ignore_errors=True)
 
 
-def test_the_fmu_records_itself_through_the_sink_interface(fmu_path, tmp_path):
+def test_the_fmu_records_itself_through_the_sink_interface(bladesim_fmu, tmp_path):
     """With the recording parameter the FMU streams its samples to an MCAP log (blade_sim.sinks, viewers)."""
     from fmpy import simulate_fmu
 
     from viewers.mcap_reader import read_recording
 
     rec_path = tmp_path / "blade.mcap"
-    res = simulate_fmu(str(fmu_path), stop_time=1.0, output_interval=0.01, start_values={"recording": str(rec_path)},
-                       output=list(OUTPUT_NAMES))
+    res = simulate_fmu(str(bladesim_fmu), stop_time=1.0, output_interval=0.01,
+                       start_values={"recording": str(rec_path)}, output=list(OUTPUT_NAMES))
     rec = read_recording(rec_path)
     assert rec.complete and len(rec.batch) == 101
     np.testing.assert_allclose(rec.batch.t, res["time"], atol=1e-12)
     for i, n in enumerate(OUTPUT_NAMES):
         np.testing.assert_array_equal(rec.batch.outputs[:, i], res[n])
+
+
+@pytest.mark.slow
+def test_cli_fmu_build_writes_a_valid_fmu_and_its_crosscheck_files(tmp_path):
+    """The ``fmu build`` command in a fresh process (it builds the FMU there, validates it and writes the FMI
+    Cross-Check files beside it)."""
+    out = tmp_path / "out" / "BladeSim.fmu"
+    r = subprocess.run([sys.executable, "-m", "blade_sim", "fmu", "build", "-o", str(out)], capture_output=True,
+                       text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    assert "fmpy validation: no messages" in r.stdout
+    assert read_model_description(str(out)).coSimulation.modelIdentifier == "BladeSim"
+    for name in ("BladeSim_in.csv", "BladeSim_ref.csv", "BladeSim_ref.opt"):
+        assert (out.parent / name).stat().st_size > 0, name

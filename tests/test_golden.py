@@ -57,10 +57,14 @@ def test_goldens_pass_their_independent_checks():
             assert ok, (name, what, got, ref)
 
 
-def test_cosimulation_scenario_replays_its_golden_recording(tmp_path):
-    """Blade 1 of the rotor co-simulation (BladeSim FMUs, tower and controller FMUs), as its FMU records it."""
+def test_cosimulation_scenario_replays_its_golden_recording(cosim_scenario_run):
+    """Blade 1 of the rotor co-simulation (BladeSim FMUs, tower and controller FMUs), as its FMU records it: the
+    run of regenerate.run_cosim (the scenario for COSIM_STOP), made once in tests/conftest.py."""
+    from viewers.mcap_reader import read_recording
+
+    assert regenerate.COSIM_STOP == 1.5  # the fixture's one revolution
     gold = np.load(HERE / "golden" / f"{regenerate.COSIM}.npz")
-    rec = regenerate.run_cosim(tmp_path)
+    rec = read_recording(cosim_scenario_run / f"{regenerate.COSIM}_b1.mcap")
     assert rec.complete
     np.testing.assert_allclose(rec.batch.t, gold["t"], rtol=0, atol=1e-12)
     for key in ("outputs", "states"):

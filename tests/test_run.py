@@ -1,5 +1,5 @@
-"""blade-sim run: every standalone scenario writes .rrd, .mcap, a table and a summary; the co-simulation
-scenario records both blade FMUs."""
+"""blade-sim run: a standalone scenario writes .rrd, .mcap, a table and a summary (the command's smoke test, in a
+fresh process); the co-simulation scenario records both blade FMUs."""
 
 from __future__ import annotations
 
@@ -34,14 +34,14 @@ def test_run_writes_recordings_table_and_summary(tmp_path):
     assert "cyclic root moments" in (tmp_path / "mod0_full_shadow_summary.txt").read_text()
 
 
-def test_run_of_the_cosimulation_scenario_records_both_blades(tmp_path):
-    r = blade_sim("run", str(ROOT / "scenarios" / "mod0_rotor_cosim.toml"), "--out-dir", str(tmp_path), "--revs",
-                  "0.5")
-    assert r.returncode == 0, r.stderr
+def test_run_of_the_cosimulation_scenario_records_both_blades(cosim_scenario_run):
+    """The co-simulation scenario run (tests/conftest.py: one revolution, in this process, on the session's SSP)."""
     from viewers.mcap_reader import read_recording
 
-    a = read_recording(tmp_path / "mod0_rotor_cosim_b1.mcap")
-    b = read_recording(tmp_path / "mod0_rotor_cosim_b2.mcap")
-    assert len(a.batch) == len(b.batch) == 76  # 0.75 s at 10 ms, with the start
+    out = cosim_scenario_run
+    a = read_recording(out / "mod0_rotor_cosim_b1.mcap")
+    b = read_recording(out / "mod0_rotor_cosim_b2.mcap")
+    assert len(a.batch) == len(b.batch) == 151  # 1.5 s at 10 ms, with the start
     assert abs(b.batch.psi[0] - a.batch.psi[0] - 3.141592653589793) < 1e-12  # 180 deg apart
-    assert (tmp_path / "mod0_rotor_cosim_b1.rrd").exists() and (tmp_path / "mod0_rotor_cosim_cosim.csv").exists()
+    assert (out / "mod0_rotor_cosim_b1.rrd").exists() and (out / "mod0_rotor_cosim_cosim.csv").exists()
+    assert "b2: 151 samples" in (out / "mod0_rotor_cosim_summary.txt").read_text()
