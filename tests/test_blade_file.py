@@ -75,27 +75,35 @@ def test_builtin_mod0_reads():
 
 
 BAD = [
-    # (edit of GOOD, expected field in the message, expected rule fragment)
-    (lambda s: s.replace("GJ        = [2e7, 1e7, 4e6]\n", ""), "stations.GJ", "missing required field"),
-    (lambda s: s.replace("EI_flap   = [8e7, 3e7, 1e7]", "EI_flap   = [8e7, -3e7, 1e7]"), "stations.EI_flap[1]", "must be > 0"),
-    (lambda s: s.replace("EI_lag    = [3e8, 1e8, 5e7]", "EI_lag    = [3e8, 0.0, 5e7]"), "stations.EI_lag[1]", "must be > 0"),
-    (lambda s: s.replace("r         = [0.0, 5.0, 10.0]", "r         = [0.0, 7.0, 5.0]"), "stations.r[2]", "strictly increasing"),
-    (lambda s: s.replace("mass      = [60.0, 45.0, 30.0]", 'mass      = [60.0, "heavy", 30.0]'), "stations.mass[1]", "must be a number"),
-    (lambda s: s.replace("chord     = [1.5, 1.0, 0.6]", "chord     = 1.5"), "stations.chord", "must be a list"),
-    (lambda s: s.replace("x_A       = [0.01, 0.01, 0.01]", "x_A       = [0.01, 0.01]"), "stations.x_A", "must have 3 values"),
-    (lambda s: s + "\ncolour = [1, 2, 3]\n", "stations.colour", "unknown key"),
-    (lambda s: s.replace('name = "t"', 'name = "t"\ncolour = "red"'), "blade.colour", "unknown key"),
-    (lambda s: s.replace("hub_offset = 1.0", "hub_offset = -1.0"), "blade.hub_offset", ">= 0"),
-    (lambda s: s.replace("precone_deg = 2.5", "precone_deg = 45.0"), "blade.precone_deg", "[-30, 30]"),
-    (lambda s: s.replace("precone_deg = 2.5", "precone_deg = true"), "blade.precone_deg", "must be a number"),
-    (lambda s: s.replace("r         = [0.0, 5.0, 10.0]", "r         = [1.0, 5.0, 10.0]"), "stations.r[0]", "must be 0"),
-    (lambda s: s.replace("[stations]", "[stations\n"), "toml", "not valid TOML"),
+    # (text of GOOD, what it is replaced by, the field the message names, the rule it states)
+    ("GJ        = [2e7, 1e7, 4e6]\n", "", "stations.GJ", "missing required field"),
+    ("EI_flap   = [8e7, 3e7, 1e7]", "EI_flap   = [8e7, -3e7, 1e7]", "stations.EI_flap[1]", "must be > 0"),
+    ("EI_lag    = [3e8, 1e8, 5e7]", "EI_lag    = [3e8, 0.0, 5e7]", "stations.EI_lag[1]", "must be > 0"),
+    ("r         = [0.0, 5.0, 10.0]", "r         = [0.0, 7.0, 5.0]", "stations.r[2]", "strictly increasing"),
+    ("mass      = [60.0, 45.0, 30.0]", 'mass      = [60.0, "heavy", 30.0]', "stations.mass[1]", "must be a number"),
+    ("chord     = [1.5, 1.0, 0.6]", "chord     = 1.5", "stations.chord", "must be a list"),
+    ("x_A       = [0.01, 0.01, 0.01]", "x_A       = [0.01, 0.01]", "stations.x_A", "must have 3 values"),
+    ("0.01, 0.01]\n", "0.01, 0.01]\n\ncolour = [1, 2, 3]\n", "stations.colour", "unknown key"),
+    ('name = "t"', 'name = "t"\ncolour = "red"', "blade.colour", "unknown key"),
+    ("hub_offset = 1.0", "hub_offset = -1.0", "blade.hub_offset", ">= 0"),
+    ("precone_deg = 2.5", "precone_deg = 45.0", "blade.precone_deg", "[-30, 30]"),
+    ("precone_deg = 2.5", "precone_deg = true", "blade.precone_deg", "must be a number"),
+    ("r         = [0.0, 5.0, 10.0]", "r         = [1.0, 5.0, 10.0]", "stations.r[0]", "must be 0"),
+    ("[stations]", "[stations\n", "toml", "not valid TOML"),
 ]
 
 
-@pytest.mark.parametrize("edit, field, rule", BAD)
-def test_bad_blade_file_names_file_field_and_rule(tmp_path, edit, field, rule):
-    p = write(tmp_path, edit(GOOD))
+def bad_blade(tmp_path: Path, old: str, new: str) -> Path:
+    """GOOD with one edit, written to a file."""
+    assert GOOD.count(old) == 1
+    return write(tmp_path, GOOD.replace(old, new))
+
+
+
+
+@pytest.mark.parametrize("old, new, field, rule", BAD, ids=[f"{f}: {r}" for _, _, f, r in BAD])
+def test_bad_blade_file_names_file_field_and_rule(tmp_path, old, new, field, rule):
+    p = bad_blade(tmp_path, old, new)
     with pytest.raises(InputError) as ei:
         load_blade(p)
     msg = str(ei.value)
@@ -116,28 +124,29 @@ def run_cli(*args) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "blade_sim", *args], capture_output=True, text=True, timeout=120)
 
 
-@pytest.mark.parametrize("edit, field, rule", BAD[:8])
-def test_cli_bad_blade_file_exits_2_with_one_line(tmp_path, edit, field, rule):
-    p = write(tmp_path, edit(GOOD))
-    res = run_cli("modes", str(p))
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+@pytest.mark.parametrize("old, new, field, rule", BAD[:8], ids=[f"{f}: {r}" for _, _, f, r in BAD[:8]])
+def test_cli_bad_blade_file_exits_2_with_one_line(tmp_path, cli, old, new, field, rule):
+    p = bad_blade(tmp_path, old, new)
+    rc, _, err = cli("modes", p)
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
     assert str(p) in lines[0] and field in lines[0] and rule in lines[0]
 
 
-def test_cli_missing_file_and_bad_scenario(tmp_path):
-    res = run_cli("modes", str(tmp_path / "nope.toml"))
-    assert res.returncode == 2 and "no such file" in res.stderr and "Traceback" not in res.stderr
+def test_cli_missing_file_and_bad_scenario(tmp_path, cli):
+    rc, _, err = cli("modes", tmp_path / "nope.toml")
+    assert rc == 2 and "no such file" in err and "Traceback" not in err
     sc = write(tmp_path, 'blade = "builtin:mod0"\n[rotor]\nspeed_rpm = -4\n', "s.toml")
-    res = run_cli("modes", str(sc))
-    assert res.returncode == 2 and "rotor.speed_rpm" in res.stderr and "Traceback" not in res.stderr
+    rc, _, err = cli("modes", sc)
+    assert rc == 2 and "rotor.speed_rpm" in err and "Traceback" not in err
     sc = write(tmp_path, 'blade = "missing_blade.toml"\n', "s2.toml")
-    res = run_cli("modes", str(sc))
-    assert res.returncode == 2 and str(tmp_path / "missing_blade.toml") in res.stderr
+    rc, _, err = cli("modes", sc)
+    assert rc == 2 and str(tmp_path / "missing_blade.toml") in err
 
 
 def test_cli_modes_json_and_plot(tmp_path):
+    """The modes command's smoke test, in a fresh process."""
     png = tmp_path / "modes.png"
     root = Path(__file__).resolve().parents[1]
     res = run_cli("modes", str(root / "scenarios" / "mod0_rated.toml"), "--n-modes", "2", "--json", "--plot", str(png))
@@ -153,9 +162,9 @@ def test_cli_modes_json_and_plot(tmp_path):
     assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_cli_modes_blade_file_relative_scenario(tmp_path):
+def test_cli_modes_blade_file_relative_scenario(tmp_path, cli):
     write(tmp_path, UNIFORM, "u.toml")
     sc = write(tmp_path, 'blade = "u.toml"\n[rotor]\nspeed_rpm = 30\n[model]\nn_modes = 3\n', "s.toml")
-    res = run_cli("modes", str(sc), "--json")
-    assert res.returncode == 0, res.stderr
-    assert len(json.loads(res.stdout)["lag"]) == 3
+    rc, out, err = cli("modes", sc, "--json")
+    assert rc == 0, err
+    assert len(json.loads(out)["lag"]) == 3

@@ -64,6 +64,7 @@ def live(tmp_path_factory):
 
 
 def test_replay_to_rrd_gives_the_live_recording(live):
+    """The replay command's smoke test, in a fresh process."""
     d, keep = live
     r = subprocess.run([sys.executable, "-m", "blade_sim", "replay", str(d / "live.mcap"), "--rrd",
                         str(d / "replay.rrd")], capture_output=True, text=True, timeout=300)
@@ -75,7 +76,7 @@ def test_replay_to_rrd_gives_the_live_recording(live):
 
 
 def test_floquet_of_a_log_equals_the_live_run(live):
-    from blade_sim.equations import Inputs
+    from blade_sim.model import Inputs
     from blade_sim.stability import stability_along
     from viewers.cli import floquet_of_recording, model_of_recording
     from viewers.mcap_reader import read_recording
@@ -95,9 +96,20 @@ def test_floquet_of_a_log_equals_the_live_run(live):
     assert len(t) == len(rec.batch)
 
 
+def test_cli_floquet_of_a_log(live):
+    """The floquet command's smoke test, in a fresh process: the exponents of the flap, lag and torsion modes."""
+    d, _ = live
+    r = subprocess.run([sys.executable, "-m", "blade_sim", "floquet", str(d / "live.mcap")], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert "scenario mod0_rated, linearized along the last recorded revolution" in lines[0]
+    assert {line.split()[0] + " " + line.split()[1] for line in lines[2:]} == {"flap 1", "lag 1", "torsion 1"}
+
+
 @pytest.mark.parametrize("kind", ["empty", "foreign", "truncated"])
 @pytest.mark.parametrize("command", ["replay", "floquet"])
-def test_bad_logs_give_one_clear_line(live, tmp_path, kind, command):
+def test_bad_logs_give_one_clear_line(live, tmp_path, cli, kind, command):
     d, _ = live
     p = tmp_path / f"{kind}.mcap"
     if kind == "empty":
@@ -107,9 +119,7 @@ def test_bad_logs_give_one_clear_line(live, tmp_path, kind, command):
     else:
         data = (d / "live.mcap").read_bytes()
         p.write_bytes(data[: 600])  # cut inside the first chunk
-    args = [sys.executable, "-m", "blade_sim", command, str(p)] + (["--rrd", str(tmp_path / "o.rrd")]
-                                                                   if command == "replay" else [])
-    r = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in r.stderr and str(p) in lines[0], r.stderr
+    rc, _, err = cli(command, p, *(["--rrd", tmp_path / "o.rrd"] if command == "replay" else []))
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err and str(p) in lines[0], err

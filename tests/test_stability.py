@@ -163,10 +163,10 @@ def test_cli_bad_sweep(cli, spec, msg):
 @pytest.fixture(scope="module")
 def serial_sweep():
     """A sweep of two wind speeds in this process: the executors' reference."""
-    from blade_sim.sweep import _Serial, sweep
+    from blade_sim.sweep import SerialExecutor, sweep
 
     vals = [0.08, 0.12]
-    return vals, sweep(DEFAULT, "V0_over_tip_speed", vals, executor=_Serial(), progress=False, n_steps=360)
+    return vals, sweep(DEFAULT, "V0_over_tip_speed", vals, executor=SerialExecutor(), progress=False, n_steps=360)
 
 
 @pytest.mark.parametrize("executor", ["process pool", "dask"])
