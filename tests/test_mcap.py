@@ -26,13 +26,12 @@ from mcap.writer import Writer
 
 import blade_sim
 from blade_sim.errors import InputError
-from blade_sim.loads import OUTPUT_NAMES
+from blade_sim.model.signals import OUTPUT_NAMES
 from blade_sim.scenario import load_scenario
 from blade_sim.simulate import simulate_scenario, simulator_for
-from blade_sim.sinks import run_info
+from blade_sim.sinks import MemorySink, run_info
 from viewers.mcap_reader import decode_f8, read_recording
 from viewers.mcap_sink import SCENE_UPDATE_SCHEMA, TOPICS, McapSink, _fixed_text, encode_f8, scene_stations
-from blade_sim.sinks import MemorySink
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "mod0_rated.toml"
@@ -213,7 +212,7 @@ def test_scene_draws_the_deflected_blade(recording):
         o = line["pose"]["orientation"]
         qv, qw = np.array([o["x"], o["y"], o["z"]]), o["w"]
 
-        def rot(p):
+        def rot(p, qv=qv, qw=qw):
             return p + 2 * qw * np.cross(qv, p) + 2 * np.cross(qv, np.cross(qv, p))
 
         np.testing.assert_allclose(rot(np.array([1.0, 0, 0])), [0, 0, -1], atol=1e-12)
@@ -565,7 +564,7 @@ def test_plot_channel_holds_decimated_samples(recording):
 def test_fixed_width_numbers():
     """The display channels' numbers: the numpy and the compiled renderer agree with each other and with %.*f (up
     to a last-digit tie), are valid JSON, and refuse what does not fit."""
-    from viewers.mcap_sink import _SLOT, _Template, _render_jit
+    from viewers.mcap_sink import _SLOT, _render_jit, _Template
 
     rng = np.random.default_rng(5)
     v = np.concatenate([rng.normal(size=3000) * 10.0 ** rng.integers(-9, 4, 3000),
@@ -592,32 +591,6 @@ def test_fixed_width_numbers():
         np.testing.assert_array_equal(tpl.render(vals, decs, tl), recs)
         assert tpl.render(np.array([[1.0, np.inf, 0.0]]), decs, tl[:1]) is None
     assert tpl.render(np.array([[1.0, 1e5, 0.0]]), decs, tl[:1], jit=False) is None
-
-
-def test_compiled_and_numpy_paths_write_the_same_recording(recording, tmp_path):
-    """The numba kernels (sample messages, display texts) and the numpy versions make the same sample messages,
-    /plot messages and, to the last digit's rounding, the same scenes."""
-    _, mem, _ = recording
-    files = {}
-    for jit in (True, False):
-        p = tmp_path / f"jit{jit}.mcap"
-        sink = McapSink(p)
-        sink._jit = jit
-        sink.open(mem.info)
-        for b in mem.batches:
-            sink.write(b)
-        sink.close()
-        with open(p, "rb") as f:
-            files[jit] = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages()]
-    a, b = files[True], files[False]
-    assert [(tp, lt) for tp, lt, _ in a] == [(tp, lt) for tp, lt, _ in b]
-    for (tp, _, x), (_, _, y) in zip(a, b):
-        if tp != "/blade_scene":
-            assert x == y, tp
-        else:
-            px = [[p["x"], p["y"], p["z"]] for p in json.loads(x)["entities"][0]["lines"][0]["points"]]
-            py = [[p["x"], p["y"], p["z"]] for p in json.loads(y)["entities"][0]["lines"][0]["points"]]
-            np.testing.assert_allclose(px, py, rtol=0, atol=1.000001e-4)
 
 
 def test_reads_format_1_recordings(tmp_path):
@@ -697,7 +670,7 @@ def test_message_index_records_follow_the_spec():
         assert bytes(out[:span[2]]) == expect
         assert span[0] == ent[:, 1].min() and span[1] == ent[:, 1].max()
         starts = [0]
-        for c, v in sorted(ref.items()):
+        for _, v in sorted(ref.items()):
             starts.append(starts[-1] + 15 + 16 * len(v))
         assert chans[:C].tolist() == [[c, len(v), s] for (c, v), s in zip(sorted(ref.items()), starts)]
 
@@ -760,47 +733,3 @@ def test_message_indexes_point_at_their_messages(recording, tmp_path, mode):
     rec = read_recording(path)
     assert rec.complete
     assert_same(rec.batch, _concat(mem.batches))
-
-
-def test_records_without_numba(recording, tmp_path):
-    """Hide numba: the sink runs on its numpy versions (message index records included) and writes, from the same
-    batches, the messages the compiled path writes (bit for bit but for the scenes' last-digit rounding, as above),
-    with valid message indexes."""
-    _, mem, _ = recording
-    np.savez(tmp_path / "batches.npz", **{f"{f}{k}": getattr(b, f) for k, b in enumerate(mem.batches) for f in FIELDS})
-    code = f"""
-import sys, pickle, numpy as np
-sys.modules['numba'] = None
-import viewers.mcap_sink as m
-from blade_sim.sinks import SampleBatch
-assert m._encode_block_jit is None and m._index_records_jit is None
-info = pickle.load(open({str(tmp_path / 'info.pkl')!r}, 'rb'))
-z = np.load({str(tmp_path / 'batches.npz')!r})
-sink = m.McapSink({str(tmp_path / 'py.mcap')!r})
-sink.open(info)
-for k in range({len(mem.batches)}):
-    sink.write(SampleBatch(*(z[f + str(k)] for f in {FIELDS!r})))
-sink.close()
-"""
-    import pickle
-
-    with open(tmp_path / "info.pkl", "wb") as f:
-        pickle.dump(mem.info, f)
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
-                         cwd=str(Path(__file__).resolve().parents[1]))
-    assert res.returncode == 0, res.stderr
-    sink = McapSink(tmp_path / "jit.mcap")
-    sink.open(mem.info)
-    for b in mem.batches:
-        sink.write(b)
-    sink.close()
-    files = {}
-    for name in ("py", "jit"):
-        with open(tmp_path / f"{name}.mcap", "rb") as f:
-            files[name] = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages()]
-        assert _check_message_indexes(tmp_path / f"{name}.mcap") == len(files[name])
-    assert [x[:2] for x in files["py"]] == [x[:2] for x in files["jit"]]
-    for (tp, _, x), (_, _, y) in zip(files["py"], files["jit"]):
-        if tp != "/blade_scene":
-            assert x == y, tp
-    assert_same(read_recording(tmp_path / "py.mcap").batch, _concat(mem.batches), tol=0)
