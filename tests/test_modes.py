@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from blade_sim.blade import Blade, load_blade, uniform_blade, BUILTIN_BLADES
+from blade_sim.blade import BUILTIN_BLADES, Blade, load_blade, uniform_blade
 from blade_sim.constants import PAPER
 from blade_sim.modes import solve_modes
 
@@ -16,21 +16,12 @@ from blade_sim.modes import solve_modes
 # stiffened beams", J. Appl. Mech. 49 (1982) 197-202, as reproduced by G. Bir, "Blades and towers modal analysis
 # code (BModes): verification of blade modal analysis capability", AIAA 2009-1035 / NREL/CP-500-44749, Table 3a
 # (transcribed to 3 decimals in SMI-Lab-Inha/pybmodes, tests/fem/test_rotating_uniform_blade.py).
-WRIGHT_1982 = {
-    0: (3.516, 22.035, 61.697),
-    1: (3.682, 22.181, 61.842),
-    2: (4.137, 22.615, 62.273),
-    3: (4.797, 23.320, 62.985),
-    4: (5.585, 24.273, 63.967),
-    5: (6.450, 25.446, 65.205),
-    6: (7.360, 26.809, 66.684),
-    7: (8.300, 28.334, 68.386),
-    8: (9.257, 29.995, 70.293),
-    9: (10.226, 31.771, 72.387),
-    10: (11.202, 33.640, 74.649),
-    11: (12.184, 35.589, 77.064),
-    12: (13.170, 37.603, 79.615),
-}
+LAMBDAS = range(13)
+WRIGHT_1982 = np.array([  # mode k: omega at lambda = 0, 1, ..., 12
+    [3.516, 3.682, 4.137, 4.797, 5.585, 6.450, 7.360, 8.300, 9.257, 10.226, 11.202, 12.184, 13.170],
+    [22.035, 22.181, 22.615, 23.320, 24.273, 25.446, 26.809, 28.334, 29.995, 31.771, 33.640, 35.589, 37.603],
+    [61.697, 61.842, 62.273, 62.985, 63.967, 65.205, 66.684, 68.386, 70.293, 72.387, 74.649, 77.064, 79.615],
+]).T
 # Nonrotating clamped-free beam: (beta_k L)^2, beta_k L roots of cos(x) cosh(x) = -1.
 CANTILEVER = np.array([1.8751040687, 4.6940911330, 7.8547574382]) ** 2
 
@@ -42,10 +33,10 @@ def unit_beam(**kw) -> Blade:
     return uniform_blade(**args)
 
 
-@pytest.mark.parametrize("lam", sorted(WRIGHT_1982))
+@pytest.mark.parametrize("lam", LAMBDAS)
 def test_uniform_rotating_flap_matches_wright_1982(lam):
     r = solve_modes(unit_beam(), float(lam), 3, tol=1e-7)
-    ref = np.array(WRIGHT_1982[lam])
+    ref = WRIGHT_1982[lam]
     # the table is printed to 3 decimals: its own rounding is <= 1.4e-4 relative
     np.testing.assert_allclose(r.flap.frequencies, ref, rtol=5e-4)
 
