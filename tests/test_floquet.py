@@ -200,7 +200,7 @@ def test_overdamped_hover_flap_has_real_exponents():
     multiplier is resolved to ~rtol |Lambda_max| absolutely, so zeta to ~rtol |Lambda_max| / (|Lambda_min| T)."""
     for gamma, tol in ((17.0, 1e-8), (20.0, 1e-6)):
         g, nu = gamma / 16, 1.0
-        r = floquet_of(lambda psi: flap_hover(gamma, nu), TWO_PI)
+        r = floquet_of(lambda psi, gamma=gamma, nu=nu: flap_hover(gamma, nu), TWO_PI)
         exact = [-g - math.sqrt(g * g - nu * nu), -g + math.sqrt(g * g - nu * nu)]
         assert np.sort(r.zeta) == pytest.approx(exact, abs=tol)
         assert np.all(r.omega == 0.0)

@@ -1,7 +1,7 @@
 """The Rerun sink (viewers/rerun_sink.py): record 3 s of the default scenario to an .rrd, read it back with
-rerun 0.41's chunk reader (``rerun.chunk.RrdReader``), check entities, sample counts, timelines, values and the
-3D geometry, verify the file with ``rerun rrd verify``, convert one batch with ``write_rrd``, and print the cost of
-``RerunSink.write`` per sample next to the simulation's."""
+rerun's chunk reader (``rerun.chunk.RrdReader``), check entities, sample counts, timelines, values, the blueprint and
+the 3D geometry, verify the file with ``rerun rrd verify``, convert one batch with ``write_rrd``, and check the
+sink's buffering and arguments. (Its cost per sample: benchmarks/bench_logging.py.)"""
 
 from __future__ import annotations
 

@@ -84,7 +84,7 @@ def test_closed_form_induction_solves_the_momentum_balance():
     seen_buhl = False
     for V0 in (3.0, 6.0, 8.0, 14.0):
         for th in np.radians([-20.0, -5.0, 0.0, 5.0, 12.0]):
-            def residual(a):
+            def residual(a, V0=V0, th=th):
                 _, pz, _ = R._loads(V0, a * V0, th)
                 return B * cb * (pz @ w) - thrust_coefficient(a) * 0.5 * PAPER.rho * R.area * V0**2
 

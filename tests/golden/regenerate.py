@@ -108,12 +108,11 @@ def cosim_checks(rec) -> list[tuple[str, float, float, bool]]:
     """Blade 1 of the co-simulation against rigid strip theory at the same winds (the FMU's defaults: precone
     7 deg, shadow 0.3; pitch from the controller, about 0)."""
     from blade_sim.model.signals import OUTPUT_NAMES
-
     from viewers.cli import model_of_recording
 
     sc, model = model_of_recording(rec.info)
-    from blade_sim.simulate import Simulator
     from blade_sim.model import Inputs
+    from blade_sim.simulate import Simulator
 
     u = rec.batch.inputs[0]
     sim = Simulator(model, Inputs(*[float(x) for x in u[:9]]), induced="fixed")
