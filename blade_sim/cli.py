@@ -85,7 +85,8 @@ def cmd_simulate(args) -> int:
     print(f"{sc.name}: {n_rev:.2f} revolutions, {len(res.t)} samples -> {out}"
           + ("  (interrupted)" if res.interrupted else ""))
     last = res.last_revolution(Om)
-    print(f"last revolution: tip flap mean {res['tip_flap'][last].mean():+.4f} m, cyclic {res.cyclic('tip_flap', Om):.4f} m;"
+    print(f"last revolution: tip flap mean {res['tip_flap'][last].mean():+.4f} m, "
+          f"cyclic {res.cyclic('tip_flap', Om):.4f} m;"
           f" tip lag mean {res['tip_lag'][last].mean():+.4f} m, cyclic {res.cyclic('tip_lag', Om):.4f} m")
     print(f"cyclic root moments / (M_b Omega^2 l^2 = {s:.4g} N m): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f} "
           f"(moment-curvature {res.cyclic('mc_M_out', Om) / s:.5f}), in-plane {res.cyclic('root_M_in', Om) / s:.5f} "

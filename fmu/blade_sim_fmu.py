@@ -152,16 +152,17 @@ if "blade_sim" not in sys.modules and not os.environ.get("BLADE_SIM_FMU_NO_CACHE
             sys.path.insert(0, str(_CACHE_DIR))
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String  # noqa: E402
-from pythonfmu.enums import Fmi2Status  # noqa: E402
 from pythonfmu.default_experiment import DefaultExperiment  # noqa: E402
+from pythonfmu.enums import Fmi2Status  # noqa: E402
 
-import blade_sim  # noqa: E402
 # Everything is imported here, when the host loads the slave: a second FMU instance in the same process reuses
 # these modules even after the first instance's resources folder is gone.
-from blade_sim.model import BACKEND as KERNEL_BACKEND, Inputs, build_model  # noqa: E402
-from blade_sim.periodic import periodic_solution  # noqa: E402
+import blade_sim  # noqa: E402
 from blade_sim.errors import InputError  # noqa: E402
+from blade_sim.model import BACKEND as KERNEL_BACKEND  # noqa: E402
+from blade_sim.model import Inputs, build_model  # noqa: E402
 from blade_sim.model.signals import OUTPUT_NAMES, OUTPUT_UNITS  # noqa: E402
+from blade_sim.periodic import periodic_solution  # noqa: E402
 from blade_sim.scenario import load_scenario, scenario_from_dict, scenario_toml  # noqa: E402
 from blade_sim.simulate import SimulationDiverged, Simulator  # noqa: E402
 
@@ -522,7 +523,7 @@ class BladeSim(Fmi2Slave):
         self._out_cache = None
 
     # --- model structure: dependencies and initial unknowns (pythonfmu writes neither) ---
-    def to_xml(self, model_options=dict()):
+    def to_xml(self, model_options=dict()):  # noqa: B006 - pythonfmu's signature, passed on unchanged
         from xml.etree.ElementTree import Element
 
         root = super().to_xml(model_options)

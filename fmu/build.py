@@ -21,9 +21,8 @@ DEFAULTS_FILE = Path(__file__).with_name("defaults.toml")  # the slave's start v
 
 def build_fmu(dest: str | Path = "BladeSim.fmu") -> Path:
     """Write the FMU to ``dest`` (a .fmu file name or a folder) and return its path."""
-    from pythonfmu.builder import FmuBuilder
-
     import mcap
+    from pythonfmu.builder import FmuBuilder
 
     import blade_sim
     import viewers

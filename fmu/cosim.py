@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 import tempfile
+import time
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,7 +82,8 @@ def _ssd(stop_time: float) -> str:
     for c, model in COMPONENTS.items():
         cs = "\n".join(f'          <ssd:Connector name="{n}" kind="{k}"><ssc:Real/></ssd:Connector>'
                        for n, k in con[c].items())
-        elems.append(f"""      <ssd:Component name="{c}" type="application/x-fmu-sharedlibrary" source="resources/{model}.fmu">
+        tag = f'<ssd:Component name="{c}" type="application/x-fmu-sharedlibrary" source="resources/{model}.fmu">'
+        elems.append(f"""      {tag}
         <ssd:Connectors>
 {cs}
         </ssd:Connectors>

@@ -59,8 +59,8 @@ def floquet_of_recording(rec, n_steps: int = 1440):
     full revolution of recorded states (``blade_sim.stability.stability_along``)."""
     import numpy as np
 
-    from blade_sim.model import Inputs
     from blade_sim.errors import InputError
+    from blade_sim.model import Inputs
     from blade_sim.stability import stability_along
 
     sc, model = model_of_recording(rec.info)
