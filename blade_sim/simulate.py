@@ -446,13 +446,14 @@ class _Progress:
             self._err.write("\n")
 
 
-def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 0.0,
-                  induced: str | None = None) -> Simulator:
+def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 0.0, induced: str | None = None,
+                  inputs: Inputs | None = None) -> Simulator:
     """The one way from a scenario to a simulator: its model, and a simulator at the scenario's initial condition
     (rest, or Eq. 29's periodic solution at the simulator's own RK4 step) at azimuth psi0 (rad) and time t0 (s).
-    ``induced``: the simulator's induced-velocity model (``Simulator``; default the scenario's)."""
+    ``induced``: the simulator's induced-velocity model (``Simulator``; default the scenario's); ``inputs``: the
+    start inputs (default the scenario's)."""
     model = build_model(scenario.blade, scenario.options, scenario.turbine, jit=jit)
-    sim = Simulator(model, scenario.inputs, psi0=psi0, t0=t0, linear=scenario.linear,
+    sim = Simulator(model, scenario.inputs if inputs is None else inputs, psi0=psi0, t0=t0, linear=scenario.linear,
                     induced=scenario.induced if induced is None else induced, max_substep=scenario.max_substep)
     if scenario.initial == "periodic":
         ps = periodic_solution(model, sim.inputs, psi0=psi0,

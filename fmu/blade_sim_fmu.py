@@ -2,7 +2,7 @@
 
 Everything is ``blade_sim.simulate.Simulator``: the parameters pick the scenario (a scenario file, by default the
 bundled Mod-0 rated case) and override a few of its values; the inputs are the simulator's step inputs; the outputs
-are its outputs (``blade_sim.loads.OUTPUT_NAMES``), computed from the current state and the current inputs when
+are its outputs (``blade_sim.model.signals.OUTPUTS``), computed from the current state and the current inputs when
 read, so that the root loads respond to the hub acceleration at once (direct feedthrough, declared in the model
 structure). The full numeric state (time, azimuth, modal state) is saved and restored by get/set FMU state.
 
@@ -12,19 +12,11 @@ The start values of the parameters and inputs and the default experiment are ``d
 Errors never raise out of a setter (pythonfmu turns that into fmi2Fatal): a bad value is logged and the next
 doStep returns fmi2Discard with the reason; a step that would diverge returns fmi2Discard too.
 
-Speed and the kernel cache. By default (use_numba = true) the kernels are compiled with numba. A host extracts the
-FMU to a new folder every time, and numba keys its on-disk cache by the source folder, so at instantiation the
-packages of the resources (blade_sim, and viewers and mcap for recordings) are copied once per content to
-``$BLADE_SIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/blade-sim`` or ``~/.cache/blade-sim``, in a folder
-``<version>-<SHA-256 of the files>`` with fixed file times, and imported from there; numba's cache files sit
-beside them and persist (``BLADE_SIM_FMU_NO_CACHE=1`` imports from the resources instead). What a host sees: the
-first instantiation on a machine (per user and FMU build) spends about 80 s in exitInitializationMode compiling
-(the step, the outputs and the periodic solution of Eq. 29; measured on 2 shared cores); later ones, from any
-extraction, take about 1 s from fmi2Instantiate to the end of initialization, and a doStep of 10 ms with inputs
-set and outputs read costs about 35 us (about 280x real time in fmpy, benchmarks/bench_fmu.py).
-``blade-sim fmu build --warm-cache`` does the first compilation at build time. Old cache folders can be deleted
-at any time. Without numba, or when the cache folder cannot be written, the numpy kernels run (about 40x slower;
-logged as a warning); use_numba = false chooses them. The outputs are the same either way to about 1e-13.
+The kernel cache. A host extracts the FMU to a new folder every time and numba keys its on-disk cache by the
+source folder, so the packages of the resources are copied once per content to a cache folder and imported from
+there, so that compiled kernels persist (``docs/fmu.md``; ``blade-sim fmu build --warm-cache`` compiles at build
+time). Without numba, or when the cache folder cannot be written, or with use_numba = false, the plain-Python
+kernels run (logged as a warning), with the same outputs; ``benchmarks/bench_fmu.py`` measures both.
 """
 
 from __future__ import annotations
@@ -160,52 +152,58 @@ from pythonfmu.enums import Fmi2Status  # noqa: E402
 import blade_sim  # noqa: E402
 from blade_sim.errors import InputError  # noqa: E402
 from blade_sim.model import BACKEND as KERNEL_BACKEND  # noqa: E402
-from blade_sim.model import Inputs, build_model  # noqa: E402
-from blade_sim.model.signals import OUTPUT_NAMES, OUTPUT_UNITS  # noqa: E402
-from blade_sim.periodic import periodic_solution  # noqa: E402
+from blade_sim.model import Inputs  # noqa: E402
+from blade_sim.model.signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, OUTPUTS  # noqa: E402
 from blade_sim.scenario import load_scenario, scenario_from_dict, scenario_toml  # noqa: E402
-from blade_sim.simulate import SimulationDiverged, Simulator  # noqa: E402
+from blade_sim.simulate import SimulationDiverged, simulator_for  # noqa: E402
 
-_DESCR = {
-    "tip_flap": "tip flap deflection, downwind positive",
-    "tip_lag": "tip lag deflection, positive against the rotation",
-    "tip_torsion": "tip elastic twist, nose up (raising the angle of attack) positive",
-    "root_Fx": "root force along the blade axis (blade on hub), blade frame",
-    "root_Fy": "root force in the plane of rotation, along the rotation, blade frame",
-    "root_Fz": "root force out of plane, blade frame",
-    "root_Mx": "root torsion moment, force summation",
-    "root_M_out": "out-of-plane root bending moment, force summation",
-    "root_M_in": "in-plane root bending moment, force summation",
-    "mc_M_out": "out-of-plane root bending moment, moment-curvature",
-    "mc_M_in": "in-plane root bending moment, moment-curvature",
-    "mc_Mx": "root torsion moment, moment-curvature",
-    "hub_FX": "force of the blade on the hub, ground frame X (down)",
-    "hub_FY": "force of the blade on the hub, ground frame Y (side-side)",
-    "hub_FZ": "force of the blade on the hub, ground frame Z (fore-aft, downwind)",
-    "hub_MX": "moment of the blade about the hub centre, ground frame X",
-    "hub_MY": "moment of the blade about the hub centre, ground frame Y",
-    "hub_MZ": "moment of the blade about the hub centre, ground frame Z",
-    "azimuth": "blade azimuth, 0 = pointing down, in [0, 2 pi)",
-    "aero_power": "aerodynamic power of this blade",
-}
 # the start values of the parameters and inputs and the default experiment (fmu/defaults.toml), read once when the
 # host loads the slave: a second instance reuses them after the first one's resources folder is gone
 _DEFAULTS = tomllib.loads(Path(__file__).resolve().with_name("defaults.toml").read_text(encoding="utf-8"))
 _START = _DEFAULTS["inputs"]
 _STATE_ONLY = {"tip_flap", "tip_lag", "tip_torsion", "azimuth"}  # no direct dependency on the inputs
-_COMPILE_S = 80  # s, the first compilation of the kernels on a host (measured: see the module docstring)
-_INPUTS = (  # name, unit, start, description
-    ("V0", "m/s", _START["V0"], "wind speed at hub height"),
-    ("shear_exponent", "1", _START["shear_exponent"], "power-law shear exponent alpha (Eq. 13)"),
-    ("inclination", "rad", _START["inclination"], "wind inclination from the shaft, toward +Y (yaw misalignment)"),
-    ("theta_GS", "rad", _START["theta_GS"], "collective pitch; positive raises the angle of attack"),
-    ("hub_acc_fa", "m/s2", _START["hub_acc_fa"], "hub (tower-top) acceleration fore-aft, along Z (downwind)"),
-    ("hub_acc_ss", "m/s2", _START["hub_acc_ss"], "hub (tower-top) acceleration side-side, along Y"),
-    ("hub_vel_fa", "m/s", _START["hub_vel_fa"], "hub velocity fore-aft"),
-    ("hub_vel_ss", "m/s", _START["hub_vel_ss"], "hub velocity side-side"),
-)
-_INPUT_NAMES = tuple(n for n, *_ in _INPUTS[:4]) + ("nu",) + tuple(n for n, *_ in _INPUTS[4:])  # Inputs' order
+_COMPILE_S = 80  # s, about the first compilation of the kernels on a host (benchmarks/bench_fmu.py --compile)
+# the model's inputs but the induced velocity (an instance computes it): name, FMI unit, start, description
+_INPUTS = tuple((s.name, s.unit.replace("^", ""), _START[s.name], s.description) for s in INPUTS if s.name != "nu")
+_INPUT_NAMES = INPUT_NAMES  # the order of the simulator's input values
+_DESCR = {s.name: s.description for s in OUTPUTS}
 _VAL_INDEX = {n: i for i, n in enumerate(_INPUT_NAMES)}
+
+
+_SCENARIO_PARAMETERS = ("scenario", "precone_deg", "shadow_amplitude", "x_A_over_l", "n_modes", "max_substep_deg",
+                        "induced")
+
+
+def fmu_scenario(params: dict, start: dict, resources: str | None = None):
+    """The scenario an instance runs: its ``scenario`` parameter (a file; empty: the built-in Mod-0 blade, from the
+    instance's own resources) with the other parameters of ``_SCENARIO_PARAMETERS`` and the start inputs ``start``
+    (name -> SI value) written in, validated as a scenario file is; its text is what a recording stores to be
+    self-contained."""
+    if params["scenario"]:
+        path = Path(params["scenario"])
+        sc = load_scenario(path)
+        data = tomllib.loads(sc.text)
+        data["blade"] = ref = str(Path(sc.blade.source).resolve())
+        source, base = str(path), path.parent
+    else:
+        mod0 = Path(resources) / "blade_sim" / "data" / "mod0.toml" if resources else None
+        ref = str(mod0) if mod0 is not None and mod0.exists() else "builtin:mod0"
+        data = {"name": "BladeSim", "blade": "builtin:mod0"}
+        source, base = "BladeSim (built-in Mod-0)", None
+    data.setdefault("name", "BladeSim")
+    data.setdefault("rotor", {})["precone_deg"] = float(params["precone_deg"])
+    m = data.setdefault("model", {})
+    m.pop("x_A", None)
+    m.update(n_modes=int(params["n_modes"]), x_A_over_l=float(params["x_A_over_l"]))
+    data.setdefault("tower_shadow", {})["amplitude"] = float(params["shadow_amplitude"])
+    op = data.setdefault("operating", {})
+    op.pop("V0_over_tip_speed", None)
+    op.update(V0=float(start["V0"]), theta_GS_deg=math.degrees(start["theta_GS"]),
+              inclination_deg=math.degrees(start["inclination"]),
+              induced="none" if params["induced"] == "none" else "momentum")
+    data.setdefault("wind", {})["shear_exponent"] = float(start["shear_exponent"])
+    data.setdefault("simulation", {})["max_substep_deg"] = float(params["max_substep_deg"])
+    return scenario_from_dict({**data, "blade": ref}, source, scenario_toml(data), base)
 
 
 class BladeSim(Fmi2Slave):
@@ -226,9 +224,8 @@ class BladeSim(Fmi2Slave):
             setattr(self, name, start)
         self._sink = None
         self._rows = []
-        # the inputs in the order of the simulator's input values (blade_sim.equations.Inputs, nu = 0 there)
-        self._vals = [float(start) for _, _, start, _ in _INPUTS]
-        self._vals.insert(4, 0.0)
+        # the inputs in the order of the simulator's input values (blade_sim.model.Inputs, nu = 0 there)
+        self._vals = [float(_START.get(n, 0.0)) for n in INPUT_NAMES]
         self._sim = None
         self._pending = []  # errors found by setters, reported by the next doStep
         self._out_cache = None
@@ -257,7 +254,7 @@ class BladeSim(Fmi2Slave):
                                       "(blade_sim's Sink interface, viewers.mcap_sink); empty: no recording", **par))
         self.register_variable(Boolean("use_numba", description="compiled kernels (numba, if the host has it): "
                                        "compiled once per machine and blade-sim version into a cache (about "
-                                       f"{_COMPILE_S} s), loaded from it later; false: numpy kernels, about 40x "
+                                       f"{_COMPILE_S} s), loaded from it later; false: plain-Python kernels, about 40x "
                                        "slower", **par))
         self._in_index = {}  # value reference -> index in _vals
         self._out_index = {}  # value reference -> index in OUTPUT_NAMES
@@ -357,66 +354,23 @@ class BladeSim(Fmi2Slave):
             self.log(self._pending[-1], Fmi2Status.error)
 
     def _build(self):
-        from dataclasses import replace
-
-        if self.scenario:
-            sc = load_scenario(Path(self.scenario))
-            data = tomllib.loads(sc.text)
-            data["blade"] = str(Path(sc.blade.source).resolve())
-        else:  # the Mod-0 data of this instance's own resources (see the imports above)
-            mod0 = Path(self.resources) / "blade_sim" / "data" / "mod0.toml" if self.resources else None
-            ref = str(mod0) if mod0 is not None and mod0.exists() else "builtin:mod0"
-            sc = scenario_from_dict({"blade": ref}, "BladeSim (built-in Mod-0)")
-            data = {"name": "BladeSim", "blade": "builtin:mod0"}
-        # the effective scenario, parameters and start inputs included: what a recording stores to be
-        # self-contained (the operating values of the inputs are those at the start)
-        data.setdefault("rotor", {})["precone_deg"] = float(self.precone_deg)
-        m = data.setdefault("model", {})
-        m.pop("x_A", None)
-        m.update(n_modes=int(self.n_modes), x_A_over_l=float(self.x_A_over_l))
-        data.setdefault("tower_shadow", {})["amplitude"] = float(self.shadow_amplitude)
-        op = data.setdefault("operating", {})
-        op.pop("V0_over_tip_speed", None)
-        op.update(V0=float(self._in["V0"]), theta_GS_deg=math.degrees(self._in["theta_GS"]),
-                  inclination_deg=math.degrees(self._in["inclination"]),
-                  induced="none" if self.induced == "none" else "momentum")
-        data.setdefault("wind", {})["shear_exponent"] = float(self._in["shear_exponent"])
-        data.setdefault("simulation", {})["max_substep_deg"] = float(self.max_substep_deg)
-        self._effective = replace(sc, text=scenario_toml(data), name=str(data.get("name", "BladeSim")))
-        n = int(self.n_modes)
-        if not 1 <= n <= 10:
-            raise InputError("BladeSim", "n_modes", f"must lie in [1, 10], got {n}")
-        if not (-30.0 <= self.precone_deg <= 30.0):
-            raise InputError("BladeSim", "precone_deg", f"must lie in [-30, 30] deg, got {self.precone_deg!r}")
-        if not (0.0 <= self.shadow_amplitude <= 1.0):
-            raise InputError("BladeSim", "shadow_amplitude", f"must lie in [0, 1], got {self.shadow_amplitude!r}")
-        if not (0.0 < self.max_substep_deg <= 10.0):
-            raise InputError("BladeSim", "max_substep_deg", f"must lie in (0, 10] deg, got {self.max_substep_deg!r}")
-        beta = math.radians(self.precone_deg)
-        blade = sc.blade.with_(precone=beta)
-        opts = replace(sc.options, n_modes=n, precone=beta, shadow_amplitude=float(self.shadow_amplitude),
-                       x_A=float(self.x_A_over_l) * blade.length)
+        if self.induced not in ("initial", "momentum", "none"):
+            raise InputError("BladeSim", "induced", f"must be 'initial', 'momentum' or 'none', got {self.induced!r}")
+        sc = fmu_scenario({n: getattr(self, n) for n in _SCENARIO_PARAMETERS}, self._in, self.resources)
+        self._effective = sc
         jit = bool(self.use_numba)
         if jit and KERNEL_BACKEND != "numba":
-            self.log("use_numba: numba is not installed on this host, the numpy kernels run (about 40x slower)",
+            self.log("use_numba: numba is not installed on this host, the plain-Python kernels run (about 100x slower)",
                      Fmi2Status.warning)
             jit = False
         elif jit and _CACHE_PROBLEM:
-            self.log(f"use_numba: {_CACHE_PROBLEM}; the numpy kernels run (about 40x slower) instead of compiling "
-                     "for about a minute at every instantiation", Fmi2Status.warning)
+            self.log(f"use_numba: {_CACHE_PROBLEM}; the plain-Python kernels run (about 100x slower) instead of "
+                     "compiling for about a minute at every instantiation", Fmi2Status.warning)
             jit = False
-        self._catch_all = not jit  # numpy kernels can issue floating-point warnings
-        model = build_model(blade, opts, sc.turbine, jit=jit)
-        psi0 = math.radians(self.azimuth_offset_deg)
-        if self.induced not in ("initial", "momentum", "none"):
-            raise InputError("BladeSim", "induced", f"must be 'initial', 'momentum' or 'none', got {self.induced!r}")
-        sim = Simulator(model, self._inputs(), psi0=psi0, t0=self._t0, linear=sc.linear, induced=self.induced,
-                        max_substep=math.radians(self.max_substep_deg))
-        if sc.initial == "periodic":
-            ps = periodic_solution(model, sim.inputs, psi0=psi0, n_steps=max(360, round(360 / self.max_substep_deg)))
-            state = sim.get_state()
-            state[2:] = ps.q0
-            sim.set_state(state)
+        self._catch_all = not jit  # plain kernels can issue floating-point warnings
+        sim = simulator_for(sc, jit=jit, psi0=math.radians(self.azimuth_offset_deg), t0=self._t0,
+                            induced=self.induced, inputs=self._inputs())
+        model = sim.model
         sim.prepare()  # compiles (or loads) the step now, in initialization, not in the first doStep
         self._sim = sim
         self._out_cache = None

@@ -56,29 +56,14 @@ def rotor_speed() -> float:
 
 def default_simulator(inputs=None, *, t0: float = 0.0):
     """The ``blade_sim.simulate.Simulator`` that BladeSim.fmu runs with its default parameters: ``inputs``
-    (``blade_sim.equations.Inputs``; default: the FMU's start inputs) at the start, started on the periodic
-    solution of Eq. 29 when the scenario says so, as the FMU's initialization does."""
-    from dataclasses import replace
+    (``blade_sim.model.Inputs``; default: the FMU's start inputs) at the start, built as the FMU's initialization
+    builds it (``fmu.blade_sim_fmu.fmu_scenario`` and ``blade_sim.simulate.simulator_for``)."""
+    from blade_sim.model import Inputs
+    from blade_sim.simulate import simulator_for
 
-    from blade_sim.model import Inputs, build_model
-    from blade_sim.periodic import periodic_solution
-    from blade_sim.simulate import Simulator
+    from .blade_sim_fmu import fmu_scenario
 
     p = DEFAULTS.parameters
-    if inputs is None:
-        inputs = Inputs(**DEFAULTS.inputs)
-    sc = default_scenario()
-    beta = math.radians(p["precone_deg"])
-    blade = sc.blade.with_(precone=beta)
-    opts = replace(sc.options, n_modes=int(p["n_modes"]), precone=beta, shadow_amplitude=float(p["shadow_amplitude"]),
-                   x_A=float(p["x_A_over_l"]) * blade.length)
-    model = build_model(blade, opts, sc.turbine)
-    psi0 = math.radians(p["azimuth_offset_deg"])
-    sim = Simulator(model, inputs, psi0=psi0, t0=t0, linear=sc.linear, induced=p["induced"],
-                    max_substep=math.radians(p["max_substep_deg"]))
-    if sc.initial == "periodic":
-        ps = periodic_solution(model, sim.inputs, psi0=psi0, n_steps=max(360, round(360 / p["max_substep_deg"])))
-        state = sim.get_state()
-        state[2:] = ps.q0
-        sim.set_state(state)
-    return sim
+    start = Inputs(**DEFAULTS.inputs) if inputs is None else inputs
+    sc = fmu_scenario(p, {n: getattr(start, n) for n in ("V0", "shear_exponent", "inclination", "theta_GS")})
+    return simulator_for(sc, psi0=math.radians(p["azimuth_offset_deg"]), t0=t0, induced=p["induced"], inputs=start)

@@ -292,18 +292,18 @@ def test_numba_kernels_compile_once_and_load_from_the_cache_later(bladesim_fmu, 
     second, logs2, pkg2 = _run_fmu(bladesim_fmu, tmp_path, {"scenario": str(scen)}, env)
     assert pkg1 == pkg2 and Path(pkg1).is_relative_to(tmp_path / "cache" / "blade-sim")
     assert "data loaded" in second and "data saved" not in second
-    assert not [m for m in logs1 + logs2 if "numpy kernels" in m]
+    assert not [m for m in logs1 + logs2 if "plain-Python kernels" in m]
 
 
-def test_an_unwritable_cache_falls_back_to_the_numpy_kernels(bladesim_fmu, tmp_path):
+def test_an_unwritable_cache_falls_back_to_the_plain_kernels(bladesim_fmu, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     _, logs, package = _run_fmu(bladesim_fmu, tmp_path, env={"BLADE_SIM_CACHE_DIR": str(blocker / "cache")})
     assert "resources" in package
-    assert any("cannot write the kernel cache" in m and "numpy kernels" in m for m in logs)
+    assert any("cannot write the kernel cache" in m and "plain-Python kernels" in m for m in logs)
 
 
-def test_a_host_without_numba_runs_the_numpy_kernels(bladesim_fmu, tmp_path):
+def test_a_host_without_numba_runs_the_plain_kernels(bladesim_fmu, tmp_path):
     _, logs, package = _run_fmu(bladesim_fmu, tmp_path, env={"XDG_CACHE_HOME": str(tmp_path / "cache")},
                                 prelude="import sys\nsys.modules['numba'] = None\n")
     assert Path(package).is_relative_to(tmp_path / "cache")
