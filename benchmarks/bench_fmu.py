@@ -7,14 +7,16 @@ Each FMU run is a fresh interpreter that has not imported blade_sim, as a host i
 package (from the per-user cache, see fmu/blade_sim_fmu.py). A step is setReal of 4 inputs, doStep, getReal of 5
 outputs. Printed for the default (use_numba = true) and for use_numba = false (numpy kernels): the time a step
 (best of --repeats runs), the ratio to real time, the model itself (Simulator.step_values with the same inputs,
-in the same process after the FMU run, the FMU's copy of blade_sim) and the rest, the per-doStep overhead beyond the model (fmpy, pythonfmu, the slave's
-Python). With --compile also the first instantiation on a machine (empty cache: numba compiles) and a later one
-(loads from the cache).
-Run: python benchmarks/bench_fmu.py [--revs N] [--repeats K] [--compile]
+in the same process after the FMU run, the FMU's copy of blade_sim) and the rest, the per-doStep overhead beyond
+the model (fmpy, pythonfmu, the slave's Python). With --compile also the first instantiation on a machine (empty
+cache: numba compiles) and a later one (loads from the cache). The figures also go to a JSON report
+(benchmarks/_report.py).
+Run: python benchmarks/bench_fmu.py [--revs N] [--repeats K] [--compile] [--json PATH | --no-json]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -23,6 +25,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import _report  # the standard library only at import: the child must import blade_sim through the FMU alone
 
 STEP = 0.01
 INS = ("V0", "theta_GS", "hub_acc_fa", "hub_acc_ss")
@@ -94,24 +98,9 @@ def run_child(fmu, n_steps, repeats, use_numba, env=None):
 
 def model_only(n_steps, repeats, use_numba):
     """Simulator.step_values as the FMU calls it (its default scenario and parameters)."""
-    from dataclasses import replace
-
-    from blade_sim.equations import Inputs, build_model
-    from blade_sim.equilibrium import periodic_solution
-    from blade_sim.scenario import scenario_from_dict
-    from blade_sim.simulate import Simulator
-
-    sc = scenario_from_dict({"blade": "builtin:mod0"}, "bench")
-    b = sc.blade.with_(precone=math.radians(7))
-    m = build_model(b, replace(sc.options, precone=b.precone, shadow_amplitude=0.3, x_A=0.001 * b.length),
-                    sc.turbine, jit=use_numba)
-    sim = Simulator(m, Inputs(V0=7.96), induced="initial")  # as the FMU by default
-    st = sim.get_state()
-    st[2:] = periodic_solution(m, sim.inputs, n_steps=360).q0
-    sim.set_state(st)
-    sim.prepare()
+    sim = _report.fmu_like_simulator(use_numba)
     vals = [7.96, 0.15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    for k in range(50):
+    for _ in range(50):
         sim.step_values(STEP, vals)
     best = math.inf
     for _ in range(repeats):
@@ -125,38 +114,55 @@ def model_only(n_steps, repeats, use_numba):
     return best
 
 
-def main():
-    revs = 100.0
-    repeats = 3
-    if "--revs" in sys.argv:
-        revs = float(sys.argv[sys.argv.index("--revs") + 1])
-    if "--repeats" in sys.argv:
-        repeats = int(sys.argv[sys.argv.index("--repeats") + 1])
-    T = 2 * math.pi / (4 * math.pi / 3)
-    n = int(round(revs * T / STEP))
-    from fmu.build import build_fmu
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--revs", type=float, default=100.0, help="revolutions of the default run (default 100; the "
+                    "numpy kernels run a tenth of it)")
+    ap.add_argument("--repeats", type=int, default=3, help="runs of the default case (default 3; numpy: 2, or "
+                    "--repeats when smaller)")
+    ap.add_argument("--compile", action="store_true", help="also time the first instantiation on a machine (empty "
+                    "cache) and a later one")
+    _report.add_arguments(ap)
+    a = ap.parse_args(argv)
+    _report.ensure_importable()
+    with _report.Report("bench_fmu", a, {"revs": a.revs, "repeats": a.repeats, "compile": a.compile}) as rep:
+        revs, repeats = a.revs, a.repeats
+        T = 2 * math.pi / (4 * math.pi / 3)
+        n = int(round(revs * T / STEP))
 
-    with tempfile.TemporaryDirectory() as d:
-        fmu = build_fmu(Path(d) / "BladeSim.fmu")
-        if "--compile" in sys.argv:  # an empty cache: the first instantiation on a machine, then a later one
-            env = {"BLADE_SIM_CACHE_DIR": str(Path(d) / "cache")}
-            first = run_child(fmu, 10, 1, None, env)
-            later = run_child(fmu, 10, 1, None, env)
-            print(f"instantiation and initialization (default, use_numba = true): first on a machine (numba "
-                  f"compiles into the cache) {first['init']:.1f} s, later ones (loaded from it) {later['init']:.2f} s")
-        for use_numba, label in ((None, "default (use_numba = true)"), (False, "use_numba = false (numpy)")):
-            reps = repeats if use_numba is None else 2
-            nn = n if use_numba is None else max(1, n // 10)  # the numpy kernels: a tenth of the run
-            r = run_child(fmu, nn, reps, use_numba)
-            mo = r["model"]
-            el, us, us_model = r["run"], 1e6 * r["run"] / nn, 1e6 * mo / nn
-            x = nn * STEP / el
-            print(f"{label:27s}: {nn * STEP / T:g} revolutions, {nn} doSteps of 10 ms in {el:.2f} s = {us:.1f} us a "
-                  f"step, {x:.0f}x real time (target 200x: {'met' if x >= 200 else 'NOT met'}, {x / 200:.2f} of it); "
-                  f"the model alone (Simulator.step_values) {us_model:.1f} us, the overhead beyond the model "
-                  f"(fmpy, pythonfmu, the slave) {us - us_model:.1f} us a doStep; instantiation + initialization "
-                  f"{r['init']:.2f} s")
+        with tempfile.TemporaryDirectory() as d:
+            fmu = _report.build_fmu(Path(d) / "BladeSim.fmu")
+            if a.compile:  # an empty cache: the first instantiation on a machine, then a later one
+                env = {"BLADE_SIM_CACHE_DIR": str(Path(d) / "cache")}
+                first = run_child(fmu, 10, 1, None, env)
+                later = run_child(fmu, 10, 1, None, env)
+                print(f"instantiation and initialization (default, use_numba = true): first on a machine (numba "
+                      f"compiles into the cache) {first['init']:.1f} s, later ones (loaded from it) "
+                      f"{later['init']:.2f} s")
+                rep.figure("instantiation + initialization, first on a machine", first["init"], "s")
+                rep.figure("instantiation + initialization, later", later["init"], "s")
+            for use_numba, label, key in ((None, "default (use_numba = true)", "default"),
+                                          (False, "use_numba = false (numpy)", "numpy")):
+                reps = repeats if use_numba is None else min(2, repeats)
+                nn = n if use_numba is None else max(1, n // 10)  # the numpy kernels: a tenth of the run
+                r = run_child(fmu, nn, reps, use_numba)
+                mo = r["model"]
+                el, us, us_model = r["run"], 1e6 * r["run"] / nn, 1e6 * mo / nn
+                x = nn * STEP / el
+                print(f"{label:27s}: {nn * STEP / T:g} revolutions, {nn} doSteps of 10 ms in {el:.2f} s = "
+                      f"{us:.1f} us a step, {x:.0f}x real time (target 200x: {'met' if x >= 200 else 'NOT met'}, "
+                      f"{x / 200:.2f} of it); "
+                      f"the model alone (Simulator.step_values) {us_model:.1f} us, the overhead beyond the model "
+                      f"(fmpy, pythonfmu, the slave) {us - us_model:.1f} us a doStep; instantiation + initialization "
+                      f"{r['init']:.2f} s")
+                rep.figure(f"{key}: doStep", us, "us")
+                rep.figure(f"{key}: x real time", x, "x", "higher")
+                rep.figure(f"{key}: the model alone (Simulator.step_values)", us_model, "us")
+                rep.figure(f"{key}: overhead beyond the model", us - us_model, "us")
+                rep.figure(f"{key}: instantiation + initialization", r["init"], "s")
+                rep.note(f"{key}: package run by the FMU", r["package"])
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

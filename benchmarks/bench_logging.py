@@ -20,8 +20,7 @@ interleaved (each repetition runs every case once):
    them (rerun encodes and writes its chunks on its own threads: close() waits for them); per run, a = time of
    the short run - b n_short: what a run costs whatever its length, the empty run's time (rerun's
    RecordingStream, file sink, blueprint, static entities and its closing; MCAP's header, metadata, summary and
-   footer) and what the first samples cost once (with rerun-sdk alone, 7200 rows of 7 scalars cost 4.2 ms of CPU
-   and 72000 18.3 ms: about 2.5 ms of it once). Wall time and CPU time (``time.process_time``:
+   footer) and what the first samples cost once. Wall time and CPU time (``time.process_time``:
    every thread of the process); the target is checked on the larger of the two (rerun's threads run beside
    the caller on an idle second core and are hidden from the wall clock, not on a busy machine). Without the
    simulation in between, these differences are steady to a few hundredths of a microsecond in a quiet phase of
@@ -30,8 +29,8 @@ interleaved (each repetition runs every case once):
    after the recorders, a probe sink, opened after theirs and closed after theirs, so that the time from its
    open to its close is the revolution loop (simulation and the recorders' writes) and the recorders' close; the
    recorders' open is timed around their own calls and added. This leaves out what simulate_scenario does before
-   the loop, once per run, whatever the sinks (simulator_for, about 25 ms) and what it does only with sinks
-   (blade_sim.sinks.run_info: metadata, mode shapes; a few ms, printed on its own). Printed: what the recorders
+   the loop, once per run, whatever the sinks (simulator_for) and what it does only with sinks
+   (blade_sim.sinks.run_info: metadata, mode shapes; printed on its own). Printed: what the recorders
    add to the loop, over the run, per-run costs included, as a share of the loop without them; and the time
    inside their write calls per sample. These are differences of two simulation runs: on a shared machine they
    scatter by several microseconds a sample.
@@ -45,8 +44,11 @@ best of the repetitions (the least full run less the least short run against the
 prints the shares against a simulation of US microseconds a sample (e.g. a faster simulator's). The file sizes
 per sample are printed too.
 
+The figures also go to a JSON report (benchmarks/_report.py).
+
 Run: python benchmarks/bench_logging.py [--revs 100] [--repeats 9] [--against US] [--profile rerun|mcap|both]
                                         [--rerun-opt NAME=VALUE ...] [--mcap-opt NAME=VALUE ...]
+                                        [--json PATH | --no-json]
 (``--profile`` prints the cProfile of one ``--revs`` run with that recorder, sorted by internal time, and exits;
 ``--rerun-opt strip_every=1``, ``--mcap-opt scene_per_rev=36`` etc. measure other settings than the defaults.)
 """
@@ -63,16 +65,8 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+import _report
 
-from blade_sim.scenario import load_scenario  # noqa: E402
-from blade_sim.simulate import simulate_scenario, simulator_for  # noqa: E402
-from blade_sim.sinks import MemorySink as Keep  # noqa: E402
-from blade_sim.sinks import run_info  # noqa: E402
-
-SCENARIO = ROOT / "scenarios" / "mod0_rated.toml"
 TARGET = 0.20  # all sinks together: at most 20 % of the simulation time
 KINDS = ("none", "rerun", "mcap", "both")
 LABEL = {"rerun": "RerunSink", "mcap": "McapSink", "both": "both"}
@@ -132,6 +126,8 @@ def _sinks(kind: str, d: Path, tag: str):
 def run_once(sc, duration: float, kind: str, d: Path, tag: str) -> dict:
     """One run in the simulation: loop time (s, the recorders' open included; wall), samples, the recorders' write
     times (s)."""
+    from blade_sim.simulate import simulate_scenario
+
     timed = [Timed(s) for s in _sinks(kind, d, tag)]
     probe = Probe()
     r = simulate_scenario(sc, duration=duration, progress=False, sinks=(*timed, probe))
@@ -165,8 +161,10 @@ def measure(sc, revs: int, repeats: int, d: Path) -> tuple[list, list, int, int]
     """([{kind: recorders on the recorded batches, "short " + kind: on the first fifth of them, "empty " + kind:
     without samples}], [{kind: run in the simulation}], samples, samples of the short run) per repetition, every
     case once in each, interleaved."""
-    T = 2 * math.pi / sc.turbine.Omega
-    keep = Keep()
+    from blade_sim.simulate import simulate_scenario
+
+    T = 2 * math.pi / _report.rotor_speed(sc)
+    keep = _report.memory_sink()
     simulate_scenario(sc, duration=revs * T, progress=False, sinks=(keep,))
     n = sum(len(b) for b in keep.batches)
     short = max(1, len(keep.batches) // 5)
@@ -187,6 +185,8 @@ def profile(sc, duration: float, kind: str, d: Path) -> None:
     import cProfile
     import pstats
 
+    from blade_sim.simulate import simulate_scenario
+
     pr = cProfile.Profile()
     sinks = _sinks(kind, d, "prof")
     pr.enable()
@@ -196,17 +196,20 @@ def profile(sc, duration: float, kind: str, d: Path) -> None:
 
 
 def run_info_time(sc, repeats: int) -> float:
+    from blade_sim.simulate import simulator_for
+
     sim = simulator_for(sc)
     ts = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        run_info(sc, sim.model)
+        _report.run_info(sc, sim.model)
         ts.append(time.perf_counter() - t0)
     return min(ts)
 
 
 def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev: int, t_info: float,
-           against: float | None = None) -> bool:
+           against: float | None = None, rep=None) -> bool:
+    rep = rep or _report.Report("bench_logging")
     med = statistics.median
     assert all(r["none"]["n"] == n for r in loops)
     sim = min(r["none"]["loop"] for r in loops) / n
@@ -217,6 +220,7 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
         if OPTIONS[key]:
             print(f"  {label} options: " + ", ".join(f"{k}={v!r}" for k, v in OPTIONS[key].items()))
     print(f"  simulation alone: {1e6 * sim:.2f} us/sample (its revolution loop, best run: {1e3 * sim * n:.1f} ms)")
+    rep.figure("simulation alone", 1e6 * sim, "us/sample")
     print("  the recorders on the samples of a run, cost = per run + per sample x samples:")
     print(f"  {'':<10} {'per sample, wall':>33} {'CPU':>9}  {'per run (wall, CPU)':>21} {'empty run':>10}  "
           f"{'over the run':>12}  file")
@@ -237,6 +241,15 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
               f"{100 * med(pw) / sim:5.1f} %  {1e6 * med(pc):5.2f} us  {1e3 * med(aw):5.1f} ms "
               f"[{1e3 * min(aw):4.1f}, {1e3 * max(aw):4.1f}] {1e3 * med(ac):4.1f} ms {1e3 * empty:7.1f} ms  "
               f"{100 * over:10.1f} %  {size}/sample")
+        lb = LABEL[kind]
+        rep.figure(f"{lb}: per sample, wall (median)", 1e6 * med(pw), "us")
+        rep.figure(f"{lb}: per sample, CPU (median)", 1e6 * med(pc), "us")
+        rep.figure(f"{lb}: per run, wall (median)", 1e3 * med(aw), "ms")
+        rep.figure(f"{lb}: per run, CPU (median)", 1e3 * med(ac), "ms")
+        rep.figure(f"{lb}: empty run", 1e3 * empty, "ms")
+        rep.figure(f"{lb}: over the run, share of the simulation loop", 100 * over, "%")
+        for ext, b in rec[0][kind]["sizes"].items():
+            rep.figure(f"{lb}: file {ext} per sample", b / n, "B")
         # best of the repetitions (as timeit: the cost of the code with the least interference): the least full
         # run against the least short run, each the larger of its wall and CPU time, and the best simulation loop
         best[kind] = (min(max(r[kind]["wall"], r[kind]["cpu"]) for r in rec)
@@ -247,12 +260,16 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
     # just before them (a shared machine's speed drifts by tens of percent within a minute; the two sides of one
     # repetition see about the same machine)
     shares = {kind: [c * n / lp["none"]["loop"] for c, lp in zip(per_rep[kind], loops)] for kind in KINDS[1:]}
-    print(f"  per sample, share of the simulation loop of the same repetition (the larger of wall and CPU), median "
-          f"[min, max]: " + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
+    print("  per sample, share of the simulation loop of the same repetition (the larger of wall and CPU), median "
+          "[min, max]: " + "; ".join(f"{LABEL[k]} {100 * med(v):.1f} % [{100 * min(v):.1f}, {100 * max(v):.1f}]"
                                       for k, v in shares.items()))
     print("  per sample, best of the repetitions (the least full run less the least short run, against the best "
           "simulation loop): " + "; ".join(f"{LABEL[k]} {1e6 * v:.2f} us = {100 * v / sim:.1f} %"
                                            for k, v in best.items()))
+    for k, v in shares.items():
+        rep.figure(f"{LABEL[k]}: per sample, share of the simulation loop (median)", 100 * med(v), "%")
+    for k, v in best.items():
+        rep.figure(f"{LABEL[k]}: per sample, best of the repetitions", 1e6 * v, "us")
     share, share_best = med(shares["both"]), best["both"] / sim
     ok = share <= TARGET
     left = TARGET * sim - both  # the per-sample budget the per-run costs can be paid from
@@ -264,18 +281,22 @@ def report(sc, rec: list, loops: list, n: int, n_short: int, revs: int, per_rev:
           f"{100 * share_best:.1f} %, {'met' if share_best <= TARGET else 'not met'}; the median cost against the "
           f"best simulation loop, {100 * both / sim:.1f} %: {1e6 * both:.2f} us against {1e6 * TARGET * sim:.2f} "
           f"us); over the {revs}-revolution run, per-run costs included: {100 * both_over:.1f} %; {whole}")
+    rep.note("target (all sinks together, per sample) met", ok)
     if against:
         t_sim = 1e-6 * against
         over = (n * both + both_run) / (n * t_sim)
         print(f"  against a simulation of {against:g} us/sample: per sample {100 * both / t_sim:.1f} %, over the "
               f"{revs}-revolution run {100 * over:.1f} % ({1e3 * both_run:.1f} ms per run included)")
     print(f"  (and once per run with sinks, outside them: blade_sim.sinks.run_info {1e3 * t_info:.1f} ms)")
+    rep.figure("blade_sim.sinks.run_info", 1e3 * t_info, "ms")
     print("  in the run (cross-check: differences of two simulation runs, noisy on a shared machine):")
     for kind in KINDS[1:]:
         sh = [(r[kind]["loop"] - r["none"]["loop"]) / r["none"]["loop"] for r in loops]
         wr = med(r[kind]["write"] for r in loops) / n
         print(f"  {LABEL[kind]:<10} adds {100 * med(sh):+5.1f} % [{100 * min(sh):+5.1f}, {100 * max(sh):+5.1f}] to "
               f"the loop, per-run costs included; {1e6 * wr:5.2f} us/sample in its write calls")
+        rep.figure(f"{LABEL[kind]}: in the run, adds to the loop (median)", 100 * med(sh), "%")
+        rep.figure(f"{LABEL[kind]}: in the run, in its write calls", 1e6 * wr, "us/sample")
     return ok
 
 
@@ -290,6 +311,7 @@ def main(argv=None) -> int:
                     help="a RerunSink keyword argument, e.g. strip_every=1 (repeatable)")
     ap.add_argument("--mcap-opt", action="append", default=[], metavar="NAME=VALUE",
                     help="a McapSink keyword argument, e.g. scene_per_rev=36 (repeatable)")
+    _report.add_arguments(ap)
     a = ap.parse_args(argv)
     if a.revs < 5 or a.repeats < 1:
         ap.error("--revs must be >= 5 (the short run is a fifth of it) and --repeats >= 1")
@@ -300,8 +322,11 @@ def main(argv=None) -> int:
                 OPTIONS[key][name.strip()] = ast.literal_eval(val.strip())
             except (ValueError, SyntaxError):
                 OPTIONS[key][name.strip()] = val.strip()
-    sc = load_scenario(SCENARIO)
-    T = 2 * math.pi / sc.turbine.Omega
+    _report.ensure_importable()
+    from blade_sim.simulate import simulate_scenario
+
+    sc = _report.load_scenario_with(_report.scenario_path())
+    T = 2 * math.pi / _report.rotor_speed(sc)
     per_rev = round(T / sc.output_dt)
     with tempfile.TemporaryDirectory(prefix="bench_logging_") as tmp:
         d = Path(tmp)
@@ -311,8 +336,10 @@ def main(argv=None) -> int:
         if a.profile:
             profile(sc, a.revs * T, a.profile, d)
             return 0
-        rec, loops, n, n_short = measure(sc, a.revs, a.repeats, d)
-    report(sc, rec, loops, n, n_short, a.revs, per_rev, run_info_time(sc, 3), a.against)
+        with _report.Report("bench_logging", a, {"revs": a.revs, "repeats": a.repeats, "against": a.against,
+                                                  "rerun_opt": OPTIONS["rerun"], "mcap_opt": OPTIONS["mcap"]}) as rep:
+            rec, loops, n, n_short = measure(sc, a.revs, a.repeats, d)
+            report(sc, rec, loops, n, n_short, a.revs, per_rev, run_info_time(sc, 3), a.against, rep)
     return 0
 
 
