@@ -330,10 +330,10 @@ def fmu_like_simulator(use_numba: bool = True):
     from blade_sim.simulate import simulator_for
 
     sc = scenario_from_dict(FMU_DEFAULT_SCENARIO, "bench (BladeSim.fmu defaults)")
-    try:
+    try:  # the FMU's induced = "initial": the start operating point's induced velocity, kept
+        sim = simulator_for(sc, jit=use_numba, induced="initial")
+    except TypeError:  # a simulator_for without the induced keyword: the same, set after construction
         sim = simulator_for(sc, jit=use_numba)
-    except TypeError:  # no jit keyword: the default kernels
-        sim = simulator_for(sc)
-    sim.induced = "initial"  # what the FMU's induced = "initial" does: the start operating point's nu, kept
+        sim.induced = "initial"
     sim.prepare()
     return sim
