@@ -143,7 +143,8 @@ def _check_arrays(b: Blade) -> None:
     d = np.diff(b.r)
     if np.any(d <= 0):
         k = int(np.argmax(d <= 0)) + 1
-        raise InputError(src, f"stations.r[{k}]", f"stations must be strictly increasing, got {b.r[k - 1]!r} then {b.r[k]!r}")
+        raise InputError(src, f"stations.r[{k}]",
+                         f"stations must be strictly increasing, got {b.r[k - 1]!r} then {b.r[k]!r}")
     for f in Blade.FIELDS:
         a = getattr(b, f)
         if a.shape != (n,):
@@ -162,7 +163,8 @@ def _check_arrays(b: Blade) -> None:
         raise InputError(src, f"stations.k_m1[{k}]", f"must be < k_m ({b.k_m[k]!r}), got {b.k_m1[k]!r}")
     if np.any(np.abs(b.twist) > math.radians(90.0)):
         k = int(np.argmax(np.abs(b.twist) > math.radians(90.0)))
-        raise InputError(src, f"stations.twist_deg[{k}]", f"must lie in [-90, 90] deg, got {math.degrees(b.twist[k])!r}")
+        raise InputError(src, f"stations.twist_deg[{k}]",
+                         f"must lie in [-90, 90] deg, got {math.degrees(b.twist[k])!r}")
     _check_scalars(b)
 
 

@@ -65,7 +65,7 @@ class TurbineConstants:
     g_over_omega2_l_printed: float = field(default=0.0313, repr=False)  # printed, not used
 
     @property
-    def l(self) -> float:
+    def l(self) -> float:  # noqa: E743 - the paper's symbol for the elastic length
         """Elastic length of the blade, m."""
         return self.l_over_R * self.R
 

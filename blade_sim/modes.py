@@ -91,7 +91,8 @@ class ModeSet:
     frequencies: rad/s, ascending; shapes/d1/d2: (n_modes, n_points) at the SpanGrid points, value and first and
     second derivative with respect to xbar; generalized_mass and
     generalized_stiffness: per mode; error_estimate: estimated relative error of each frequency, its relative
-    change in the last mesh doubling / 15 (Richardson, h^4 convergence); coefficients: FE nodal coefficients (value and slope d/dx in 1/m per node).
+    change in the last mesh doubling / 15 (Richardson, h^4 convergence); coefficients: FE nodal coefficients (value
+    and slope d/dx in 1/m per node).
     """
 
     dof: str

@@ -21,8 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .constants import PAPER
-
 __all__ = ["reproduce"]
 
 V_BARS = np.round(np.arange(0.05, 0.4001, 0.025), 4)
@@ -69,10 +67,11 @@ _WORK = Path(".")
 def _response(kw: dict, trimmed: bool = False) -> dict:
     """The linear periodic response (Eq. 27) over one revolution at 1 deg, its cyclic root moments by
     moment-curvature and force summation, and the nonlinear transient from Eq. 29 over four revolutions."""
-    from .scenario import scenario_from_dict
-    from .operating import trim_scenario
-    from .simulate import simulator_for
     import tomllib
+
+    from .operating import trim_scenario
+    from .scenario import scenario_from_dict
+    from .simulate import simulator_for
 
     sc = scenario_from_dict(tomllib.loads(_scenario_text(**kw)), "paper.toml", "", _WORK)
     if trimmed:
@@ -117,7 +116,6 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     t0 = time.perf_counter()
     V = V_BARS[::2] if quick else V_BARS
     mod0 = load_blade(BUILTIN_BLADES["mod0"])
-    log = []
 
     # Fig. 4: trim curve
     tc = trim_curve(mod0, V)
@@ -171,7 +169,8 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     plotting.plot_paper_fig5(rows, out / "fig5_xA.png")
     # Figs. 6, 7
     for fig in ("fig6", "fig7"):
-        rows = np.column_stack([V] + [sw[(fig, b)].zeta("lag 1", k) for b in PRECONES for k in ("linear", "linearized")])
+        rows = np.column_stack([V] + [sw[(fig, b)].zeta("lag 1", k) for b in PRECONES
+                                      for k in ("linear", "linearized")])
         np.savetxt(out / f"{fig}_lag.csv", rows, delimiter=",", fmt="%.6g", comments="",
                    header="V0_bar," + ",".join(f"lag_{k}_beta{b}" for b in PRECONES for k in ("L", "N")))
         plotting.plot_paper_lag(rows, PRECONES, out / f"{fig}_lag.png",
@@ -372,7 +371,8 @@ def _report(out, V, tc, tc0, results, sw, resp, cyc, sens, xa, elapsed, quick) -
           f"{c['droot_M_in']:.5f}; zeta: " + ", ".join(f"{k} {v:.5f}" for k, v in zl.items()) + "\n")
     # sensitivity
     w("## Sensitivity to the reconstructed Mod-0 data (untrimmed, beta_p = 7 deg)\n")
-    w("| variant | lag zeta at 0.10 | lag zeta at 0.30 | linearized at 0.30 | dMy (force summation) at 0.10 |\n|---|---|---|---|---|\n")
+    w("| variant | lag zeta at 0.10 | lag zeta at 0.30 | linearized at 0.30 | dMy (force summation) at 0.10 |\n"
+      "|---|---|---|---|---|\n")
     for name, t in sens.items():
         w(f"| {name} | {t['lag_0.10']:.5f} | {t['lag_0.30']:.5f} | {t['lagN_0.30']:.5f} | {t['dMy_fs_0.10']:.5f} |\n")
     # conclusions
@@ -390,7 +390,7 @@ def _report(out, V, tc, tc0, results, sw, resp, cyc, sens, xa, elapsed, quick) -
       f"{z6[-1]:.5f} untrimmed vs {z7[-1]:.5f} trimmed; the cyclic out-of-plane moment at 0.40 without shadow: "
       f"{cyc[-1, 3]:.5f} (theta_GS = 0) vs {cyc[-1, 11]:.5f} (trimmed), force summation.\n")
     zb = {b: np.array([z(("fig6", b, v), "lag 1") for v in V]) for b in PRECONES}
-    w(f"3. *Stability can be sensitive to precone depending on the mode of operation.* Untrimmed lag zeta at 0.40: "
+    w("3. *Stability can be sensitive to precone depending on the mode of operation.* Untrimmed lag zeta at 0.40: "
       + ", ".join(f"{zb[b][-1]:.5f} (beta_p = {b})" for b in PRECONES) + ".\n")
     w(f"4. *The tower shadow changes the out-of-plane response considerably but leaves stability unchanged.* "
       f"See the shadow section: the flap response changes by {np.max(np.abs(g1 - g0)):.4f} l at the tip, lag zeta "

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .model.aero import angle_of_attack, strip_loads
 from .blade import Blade
 from .constants import PAPER, TurbineConstants
+from .model.aero import angle_of_attack, strip_loads
 
 __all__ = ["RigidRotor", "RigidRotorPoint", "rigid_rotor", "thrust_coefficient", "INDUCTION_WARN"]
 

@@ -20,10 +20,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .model import BladeModel, Inputs
-from .periodic import MAGNUS_STEPS, floquet_pair, fundamental, linearized_along, periodic_solution
 from .errors import InputError
 from .floquet import FloquetResult, floquet
+from .model import BladeModel, Inputs
+from .periodic import MAGNUS_STEPS, floquet_pair, fundamental, linearized_along, periodic_solution
 
 __all__ = ["StabilityResult", "stability", "mode_groups"]
 
@@ -128,7 +128,8 @@ def stability(model: BladeModel, inputs: Inputs, *, linearized: bool = True, n_s
         Phi_L, tr_L, q0, resid = ps.Phi, ps.trace_integral, ps.q0, ps.residual
     lin = floquet(Phi_L, 2 * math.pi, trace_integral=tr_L, frequency_hint=hints, groups=groups)
     if np.max(lin.zeta) > 0:
-        msg = (f"the linear system is unstable (zeta = {np.max(lin.zeta):.4g} in {lin.labels[int(np.argmax(lin.zeta))]}):"
+        worst = lin.labels[int(np.argmax(lin.zeta))]
+        msg = (f"the linear system is unstable (zeta = {np.max(lin.zeta):.4g} in {worst}):"
                " its periodic solution exists but has no practical meaning")
         notes.append(msg)
         warnings.warn(msg, RuntimeWarning, stacklevel=2)

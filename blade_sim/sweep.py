@@ -17,8 +17,8 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import os
-import time
 import sys
+import time
 import tomllib
 import warnings
 from dataclasses import dataclass

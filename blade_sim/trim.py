@@ -13,7 +13,6 @@ a separately labelled comparison with the paper's curve, which continues below 0
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np

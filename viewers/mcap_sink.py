@@ -43,8 +43,8 @@ import numpy as np
 from blade_sim.model.frames import position
 from blade_sim.model.jit import plain
 
-__all__ = ["McapSink", "scene_stations", "TOPICS", "SAMPLE_TOPICS", "PLOT_FIELDS", "FORMAT_VERSION", "SCENE_UPDATE_SCHEMA",
-           "SCENE_SCHEMA_SOURCE", "encode_f8"]
+__all__ = ["McapSink", "scene_stations", "TOPICS", "SAMPLE_TOPICS", "PLOT_FIELDS", "FORMAT_VERSION",
+           "SCENE_UPDATE_SCHEMA", "SCENE_SCHEMA_SOURCE", "encode_f8"]
 
 FORMAT_VERSION = "2"
 SAMPLE_TOPICS = ("/modal_state", "/tip", "/root_loads", "/wind_inputs")
@@ -1191,7 +1191,7 @@ class McapSink:
         b64 = binascii.b2a_base64
         res = []
         for k, (a, b) in enumerate(zip(bnd[:-1].tolist(), bnd[1:].tolist())):
-            def col(i):
+            def col(i, a=a, b=b):
                 return b64(cols_b[8 * (i * M + a):8 * (i * M + b)], newline=False)
 
             m = b - a

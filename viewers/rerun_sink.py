@@ -308,8 +308,8 @@ class RerunSink:
         pts = np.empty((m, K, 3), dtype=np.float32)
         pts[:, :, 0], pts[:, :, 1], pts[:, :, 2] = plain(position)(self._x0, v, w, cp, sp, self._cb, self._sb, self._e1)
         ends = np.empty((m, 2, 3), dtype=np.float32)
-        ends[:, :, 0], ends[:, :, 1], ends[:, :, 2] = plain(position)(self._ends_x, 0.0, 0.0, cp, sp, self._cb, self._sb,
-                                                                      self._e1)
+        ends[:, :, 0], ends[:, :, 1], ends[:, :, 2] = plain(position)(self._ends_x, 0.0, 0.0, cp, sp, self._cb,
+                                                                      self._sb, self._e1)
         sidx = [rr.TimeColumn("sim_time", duration=ts), rr.TimeColumn("revolution", sequence=self._rev(ps))]
         desc = rr.LineStrips3D.descriptor_strips()
         for e, p in (("blade/elastic_axis", pts), ("blade/undeformed", ends)):
