@@ -16,11 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .defaults import DEFAULTS
+
 __all__ = ["CASE", "write_crosscheck", "INPUT_NAMES", "REF_OUTPUTS"]
 
 CASE = dict(start=0.0, stop=3.0, step=0.01, rel_tol=1e-4)
-INPUT_NAMES = ("V0", "shear_exponent", "inclination", "theta_GS", "hub_acc_fa", "hub_acc_ss", "hub_vel_fa",
-               "hub_vel_ss")
+INPUT_NAMES = tuple(DEFAULTS.inputs)  # the FMU's inputs, in order: the model's but the induced velocity
 REF_OUTPUTS = ("tip_flap", "tip_lag", "tip_torsion", "root_M_out", "root_M_in", "hub_FZ", "aero_power")
 
 
