@@ -85,7 +85,7 @@ class Report:
             "options": self.options,
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(self.t0)),
             "seconds": round(time.time() - self.t0, 3),
-            "library": {"path": str(lib) if lib else None, **git_state(lib)},
+            "library": {"path": str(lib) if lib else None, **git_state(lib), "foreign_modules": foreign_modules(lib)},
             "benchmarks": {"path": str(BENCH_DIR.parent), **git_state(BENCH_DIR.parent)},
             "versions": versions(),
             "machine": {**machine(), "loadavg_start": self.load0, "loadavg_end": _loadavg()},
@@ -125,6 +125,18 @@ def library_checkout() -> Path | None:
     except ImportError:
         return None
     return Path(blade_sim.__file__).resolve().parent.parent
+
+
+def foreign_modules(lib: Path | None) -> list[str]:
+    """Modules of the product's packages loaded from outside the measured checkout (should be none)."""
+    if lib is None:
+        return []
+    out = []
+    for name, m in list(sys.modules.items()):
+        f = getattr(m, "__file__", None)
+        if name.split(".")[0] in ("blade_sim", "viewers", "fmu") and f and not Path(f).resolve().is_relative_to(lib):
+            out.append(name)
+    return sorted(out)
 
 
 def git_state(path: Path | None) -> dict:
@@ -232,11 +244,31 @@ class SerialExecutor(cf.Executor):
 
 # --- shims: names that are not public API, or that are being renamed (new name first, old name second) ---
 
+def _in_library(mod: str) -> bool:
+    """Whether module ``mod`` (e.g. "blade_sim.model.kernel") is a file of the package being measured, without
+    importing it. An import of a name the measured checkout does not have could otherwise be served from another
+    checkout: an editable install's finder (setuptools) maps every name under its packages to its own tree."""
+    import importlib
+
+    top, *rest = mod.split(".")
+    try:
+        pkg = importlib.import_module(top)
+    except ImportError:
+        return False
+    base = Path(getattr(pkg, "__file__", "") or "").parent
+    if not rest:
+        return True
+    p = base.joinpath(*rest)
+    return p.with_suffix(".py").is_file() or (p / "__init__.py").is_file()
+
+
 def _first(*candidates):
-    """The first (module, attribute) of candidates that imports, or None."""
+    """The first (module, attribute) of candidates that the measured checkout has, or None."""
     import importlib
 
     for mod, attr in candidates:
+        if not _in_library(mod):
+            continue
         try:
             m = importlib.import_module(mod)
         except ImportError:

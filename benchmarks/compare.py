@@ -98,6 +98,9 @@ def main(argv=None) -> int:
             for r in rs:
                 if r.get("notes", {}).get("error"):
                     print(f"  note: {label} run {r['_file']} failed part-way: {r['notes']['error']}")
+                if r.get("library", {}).get("foreign_modules"):
+                    print(f"  WARNING: {label} run {r['_file']} loaded modules from outside its checkout: "
+                          f"{', '.join(r['library']['foreign_modules'])}")
         opts = {json.dumps(r.get("options", {}), sort_keys=True) for r in ro + rn}
         if len(opts) > 1:
             print(f"  note: the reports were made with different options: {' / '.join(sorted(opts))}")

@@ -75,6 +75,10 @@ run() {  # run SIDE BENCH ROUND ARGS...: one benchmark against one checkout
   echo "== round $round, $side ($lib): bench_$bench $*"
   if (cd "$work" && PYTHONPATH=$lib "$py" "$new/benchmarks/bench_$bench.py" "$@" --json "$report") >"$log" 2>&1; then
     grep -v '^(figures written' "$log" | sed 's/^/   /'
+    "$py" -c 'import json, sys; d = json.load(open(sys.argv[1]))["library"]
+if d["path"] != sys.argv[2] or d.get("foreign_modules"):
+    print("   WARNING: measured", d["path"], "(wanted", sys.argv[2] + "), foreign modules:", d.get("foreign_modules"))
+' "$report" "$lib"
   else
     echo "   FAILED (see $log):"; tail -5 "$log" | sed 's/^/   /'
   fi
