@@ -67,20 +67,20 @@ def shadow(psi, amplitude, half_width):
 
 
 @kernel
-def wind_at(psi, u, kd):
+def wind_at(psi, u, precone, shadow_amplitude, shadow_half_width, gust):
     """The wind of one azimuth: the air velocity at distance r from the shaft is, in the blade frame,
     VmB shear(r) (dx, dy, dz) + (Ux, Uy, Uz): the mean wind V0 B(psi) along its inclined direction, plus the uniform
-    gusts, the induced velocity and minus the hub velocity. Returns (VmB, dx, dy, dz, Ux, Uy, Uz)."""
-    cb = math.cos(kd.precone)
-    sb = math.sin(kd.precone)
+    gusts (``gust`` rows: amplitude, frequency, phase, direction X, Y, Z), the induced velocity and minus the hub
+    velocity. Returns (VmB, dx, dy, dz, Ux, Uy, Uz)."""
+    cb = math.cos(precone)
+    sb = math.sin(precone)
     cp = math.cos(psi)
     sp = math.sin(psi)
-    B = shadow(psi, kd.shadow_amplitude, kd.shadow_half_width)
+    B = shadow(psi, shadow_amplitude, shadow_half_width)
     GX = 0.0
     GY = -u[Input.hub_vel_ss]
     GZ = -u[Input.nu] - u[Input.hub_vel_fa]
     t = u[Input.t]
-    gust = kd.gust
     for ig in range(gust.shape[0]):
         amp = gust[ig, 0] * math.cos(gust[ig, 1] * t + gust[ig, 2])
         GX += amp * gust[ig, 3]
@@ -93,9 +93,10 @@ def wind_at(psi, u, kd):
 
 
 @kernel
-def air_velocity(r, cp, alpha, wind, kd):
-    """The air velocity at distance r from the shaft for the azimuth's ``wind`` (``wind_at``): its component V_x
-    along the blade and the rigid blade's U_T0 = V_y - Omega r, U_P0 = V_z (A1 of ``blade_sim.model.kernel``)."""
+def air_velocity(r, cp, alpha, wind, H, taylor, Om):
+    """The air velocity at distance r from the shaft for the azimuth's ``wind`` (``wind_at``; shear exponent
+    alpha, hub height H, ``taylor`` form, rotor speed Om): its component V_x along the blade and the rigid blade's
+    U_T0 = V_y - Omega r, U_P0 = V_z (A1 of ``blade_sim.model.kernel``)."""
     VmB, dx, dy, dz, Ux, Uy, Uz = wind
-    Vm = VmB * shear(r, cp, alpha, kd.hub_height, kd.taylor)
-    return Vm * dx + Ux, Vm * dy + Uy - kd.Omega * r, Vm * dz + Uz
+    Vm = VmB * shear(r, cp, alpha, H, taylor)
+    return Vm * dx + Ux, Vm * dy + Uy - Om * r, Vm * dz + Uz

@@ -101,22 +101,23 @@ def structural_jacobian(x, xd, c2t, s2t, ax, nl, kd, Ja):
 
 
 @kernel
-def section_loads_setup(psi, u, kd):
+def section_loads_setup(psi, u, precone, shadow_amplitude, shadow_half_width, gust):
     """What the strip loads of one azimuth share: the wind (``wind_at``), cos psi, the shear exponent, sin, cos of
     the collective pitch and sin of the precone."""
     th = u[Input.theta_GS]
-    return (wind_at(psi, u, kd), math.cos(psi), u[Input.shear_exponent], math.sin(th), math.cos(th),
-            math.sin(kd.precone))
+    wind = wind_at(psi, u, precone, shadow_amplitude, shadow_half_width, gust)
+    return wind, math.cos(psi), u[Input.shear_exponent], math.sin(th), math.cos(th), math.sin(precone)
 
 
 @kernel
-def section_aero(q, p, kd, setup):
-    """The arguments of ``strip`` at aerodynamic point p of state q (A1): U_T0, U_P0, dU_T, dU_P, phi, sin and cos of
-    the total pitch, kL = rho a b, kD = rho Cd0 b, x_A; and the radius r and the axial air velocity V_x."""
+def section_aero(motion, p, kd, setup):
+    """The arguments of ``strip`` at aerodynamic point p with the section's ``motion`` there (``section_motion``)
+    (A1): U_T0, U_P0, dU_T, dU_P, phi, sin and cos of the total pitch, kL = rho a b, kD = rho Cd0 b, x_A; and the
+    radius r and the axial air velocity V_x."""
     wind, cp, alpha, sth, cth, sb = setup
     r = kd.ra[p]
-    Vx, UT0, UP0 = air_velocity(r, cp, alpha, wind, kd)
-    w, dw, wdot, v, dv, vdot, ph = section_motion(q, p, kd)
+    Vx, UT0, UP0 = air_velocity(r, cp, alpha, wind, kd.hub_height, kd.taylor, kd.Omega)
+    w, dw, wdot, v, dv, vdot, ph = motion
     dUT, dUP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, sb)
     s_th = sth * kd.ctw[p] + cth * kd.stw[p]  # sin(theta_GS + theta0), cos(...)
     c_th = cth * kd.ctw[p] - sth * kd.stw[p]
@@ -139,17 +140,18 @@ def _project(F, k, py, pz, qx, p, kd):
 
 @kernel
 def aero_forces(psi, q, u, nl, kd, J, jac):
-    """The generalized aerodynamic forces (3N,) at q (A1-A2), and when ``jac`` their Jacobian d/dq added into J.
+    """The generalized aerodynamic forces (3N,) at q (A1-A2), and when ``jac`` their Jacobian d/dq added into J
+    (3N, 6N; not touched otherwise).
 
     The section loads are quadratic in (dU_T, dU_P) and linear in phi (``strip``), so their gradient is exact by
     central differences of ``strip`` with unit steps (forward ones for the affine linear loads, nl = 0); dU_T, dU_P,
     phi are linear in q, so their derivative along state k is their value at the unit state e_k."""
     n = q.shape[0]
-    setup = section_loads_setup(psi, u, kd)
+    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
     F = np.zeros((n // 2, 1))
-    e = np.zeros(n)
+    e = np.zeros(n) if jac else q  # the unit states of the Jacobian (unused without it)
     for p in range(kd.xa.shape[0]):
-        UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, _, Vx = section_aero(q, p, kd, setup)
+        UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, _, Vx = section_aero(section_motion(q, p, kd), p, kd, setup)
         py, pz, qx = strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
         _project(F, 0, py, pz, qx, p, kd)
         if not jac:
@@ -180,20 +182,20 @@ def aero_forces(psi, q, u, nl, kd, J, jac):
 
 
 @kernel
-def _forces(psi, q, u, nl, kd, Ja, jac):
-    """The generalized forces F (3N,) of state q, and when ``jac`` their Jacobian into Ja (3N, 6N)."""
-    n3 = q.shape[0] // 2
-    c2t = math.cos(2.0 * u[Input.theta_GS])
-    s2t = math.sin(2.0 * u[Input.theta_GS])
-    ax, ay, az = field_acceleration(psi, u, kd)
-    x = q[:n3]
-    xd = q[n3:]
-    F = structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd)
-    if jac:
-        structural_jacobian(x, xd, c2t, s2t, ax, nl, kd, Ja)
-    if kd.aero:
-        F = F + aero_forces(psi, q, u, nl, kd, Ja, jac)
-    return F
+def _pitch(u):
+    """cos and sin of twice the collective pitch (S2, S3)."""
+    return math.cos(2.0 * u[Input.theta_GS]), math.sin(2.0 * u[Input.theta_GS])
+
+
+@kernel
+def _rate(q, F, Minv):
+    """q' = [x', M^-1 F] of the state q = [x, x'] and the generalized forces F."""
+    n3 = F.shape[0]
+    out = np.empty(2 * n3)
+    for i in range(n3):
+        out[i] = q[n3 + i]
+        out[n3 + i] = Minv[i] * F[i]
+    return out
 
 
 @kernel
@@ -201,12 +203,12 @@ def rhs(psi, q, u, nl, kd):
     """q' = F(x, x', psi) for the state q and the input vector u (``Input``); ``nl`` = 1.0 keeps the quadratic
     terms, 0.0 drops them (the linear system)."""
     n3 = q.shape[0] // 2
-    F = _forces(psi, q, u, nl, kd, np.empty((0, 0)), False)
-    out = np.empty(2 * n3)
-    for i in range(n3):
-        out[i] = q[n3 + i]
-        out[n3 + i] = kd.Minv[i] * F[i]
-    return out
+    c2t, s2t = _pitch(u)
+    ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
+    F = structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
+    if kd.aero:
+        F = F + aero_forces(psi, q, u, nl, kd, F.reshape(n3, 1), False)
+    return _rate(q, F, kd.Minv)
 
 
 @kernel
@@ -215,13 +217,15 @@ def rhs_jac(psi, q, u, nl, kd, J):
     (Eqs. 26 and 32)."""
     n = q.shape[0]
     n3 = n // 2
+    c2t, s2t = _pitch(u)
+    ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
+    F = structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
     Ja = np.zeros((n3, n))
-    F = _forces(psi, q, u, nl, kd, Ja, True)
-    out = np.empty(n)
+    structural_jacobian(q[:n3], q[n3:], c2t, s2t, ax, nl, kd, Ja)
+    if kd.aero:
+        F = F + aero_forces(psi, q, u, nl, kd, Ja, True)
     for i in range(n3):
-        out[i] = q[n3 + i]
-        out[n3 + i] = kd.Minv[i] * F[i]
         for k in range(n):
             J[i, k] = 1.0 if k == n3 + i else 0.0
             J[n3 + i, k] = kd.Minv[i] * Ja[i, k]
-    return out
+    return _rate(q, F, kd.Minv)

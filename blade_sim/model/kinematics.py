@@ -15,33 +15,35 @@ from .frames import ground_to_blade
 from .jit import kernel
 from .signals import Input
 
-__all__ = ["modal_sum", "section_motion", "section_rates", "elastic_velocity", "field_acceleration"]
-
-
-@kernel
-def modal_sum(q, start, shapes, p, N):
-    """sum_j q[start + j] shapes[j, p]: one DOF's modal coordinates at point p."""
-    s = 0.0
-    for j in range(N):
-        s += q[start + j] * shapes[j, p]
-    return s
+__all__ = ["section_motion", "section_rates", "elastic_velocity", "field_acceleration"]
 
 
 @kernel
 def section_motion(q, p, kd):
-    """w, w', w_dot, v, v', v_dot (m, 1, m/s) and phi (rad) at aerodynamic point p of the state q."""
+    """w, w', w_dot, v, v', v_dot (m, 1, m/s) and phi (rad) at aerodynamic point p of the state q.
+
+    One loop over the modes (helpers called per DOF inside it would make numba count references on every array of
+    the kernel data at each point)."""
     N = kd.n_modes
+    n3 = 3 * N
+    w = 0.0
+    dw = 0.0
+    wdot = 0.0
+    v = 0.0
+    dv = 0.0
+    vdot = 0.0
+    ph = 0.0
+    for j in range(N):
+        w += q[j] * kd.eta[j, p]
+        dw += q[j] * kd.deta[j, p]
+        wdot += q[n3 + j] * kd.eta[j, p]
+        v += q[N + j] * kd.gam[j, p]
+        dv += q[N + j] * kd.dgam[j, p]
+        vdot += q[n3 + N + j] * kd.gam[j, p]
+        ph += q[2 * N + j] * kd.phs[j, p]
     l = kd.length
     Om = kd.Omega
-    n3 = 3 * N
-    w = l * modal_sum(q, 0, kd.eta, p, N)
-    dw = l * modal_sum(q, 0, kd.deta, p, N)
-    wdot = (Om * l) * modal_sum(q, n3, kd.eta, p, N)
-    v = -l * modal_sum(q, N, kd.gam, p, N)
-    dv = -l * modal_sum(q, N, kd.dgam, p, N)
-    vdot = (-Om * l) * modal_sum(q, n3 + N, kd.gam, p, N)
-    ph = modal_sum(q, 2 * N, kd.phs, p, N)
-    return w, dw, wdot, v, dv, vdot, ph
+    return l * w, l * dw, (Om * l) * wdot, -l * v, -l * dv, (-Om * l) * vdot, ph
 
 
 @kernel
@@ -49,16 +51,22 @@ def section_rates(q, qd, p, kd):
     """The slopes of the velocities w_dot', v_dot' (1/s) and the accelerations w_ddot, v_ddot (m/s^2),
     phi_ddot (rad/s^2) at aerodynamic point p of the state q with q' = qd."""
     N = kd.n_modes
+    n3 = 3 * N
+    dwdot = 0.0
+    dvdot = 0.0
+    wdd = 0.0
+    vdd = 0.0
+    phdd = 0.0
+    for j in range(N):
+        dwdot += q[n3 + j] * kd.deta[j, p]
+        dvdot += q[n3 + N + j] * kd.dgam[j, p]
+        wdd += qd[n3 + j] * kd.eta[j, p]
+        vdd += qd[n3 + N + j] * kd.gam[j, p]
+        phdd += qd[n3 + 2 * N + j] * kd.phs[j, p]
     l = kd.length
     Om = kd.Omega
-    n3 = 3 * N
     OOl = Om * Om * l
-    dwdot = (Om * l) * modal_sum(q, n3, kd.deta, p, N)
-    dvdot = (-Om * l) * modal_sum(q, n3 + N, kd.dgam, p, N)
-    wdd = OOl * modal_sum(qd, n3, kd.eta, p, N)
-    vdd = -OOl * modal_sum(qd, n3 + N, kd.gam, p, N)
-    phdd = (Om * Om) * modal_sum(qd, n3 + 2 * N, kd.phs, p, N)
-    return dwdot, dvdot, wdd, vdd, phdd
+    return (Om * l) * dwdot, (-Om * l) * dvdot, OOl * wdd, -OOl * vdd, (Om * Om) * phdd
 
 
 @kernel
@@ -71,11 +79,12 @@ def elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, Om, sb):
 
 
 @kernel
-def field_acceleration(psi, u, kd):
-    """The field acceleration per unit mass in the blade frame, normalized by Omega^2 l: gravity g X (zero when
-    switched off) minus the hub (tower-top) acceleration a_ss Y + a_fa Z (G1, H1 of ``blade_sim.model.kernel``)."""
-    OOl = kd.Omega * kd.Omega * kd.length
+def field_acceleration(psi, u, gravity, Om, l, precone):
+    """The field acceleration per unit mass in the blade frame, normalized by Omega^2 l: gravity g X (``gravity`` =
+    g / (Omega^2 l), zero when switched off) minus the hub (tower-top) acceleration a_ss Y + a_fa Z (G1, H1 of
+    ``blade_sim.model.kernel``)."""
+    OOl = Om * Om * l
     cp = math.cos(psi)
     sp = math.sin(psi)
-    return ground_to_blade(kd.gravity, -(u[Input.hub_acc_ss] / OOl), -(u[Input.hub_acc_fa] / OOl), cp, sp,
-                           math.cos(kd.precone), math.sin(kd.precone))
+    return ground_to_blade(gravity, -(u[Input.hub_acc_ss] / OOl), -(u[Input.hub_acc_fa] / OOl), cp, sp,
+                           math.cos(precone), math.sin(precone))

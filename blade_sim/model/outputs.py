@@ -49,12 +49,12 @@ def outputs(psi, q, qd, u, nl, kd):
     cp = math.cos(psi)
     sp = math.sin(psi)
     OOl = Om * Om * l
-    axn, ayn, azn = field_acceleration(psi, u, kd)  # per unit mass, m/s^2 after scaling
+    axn, ayn, azn = field_acceleration(psi, u, kd.gravity, Om, l, kd.precone)  # per unit mass, m/s^2 after scaling
     ax = OOl * axn
     ay = OOl * ayn
     az = OOl * azn
     theta = u[Input.theta_GS]
-    setup = section_loads_setup(psi, u, kd)
+    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
     Fx = 0.0
     Fy = 0.0
     Fz = 0.0
@@ -65,7 +65,8 @@ def outputs(psi, q, qd, u, nl, kd):
     cor1 = 0.0
     power = 0.0
     for p in range(kd.xa.shape[0]):
-        w, dw, wdot, v, dv, vdot, ph = section_motion(q, p, kd)
+        motion = section_motion(q, p, kd)
+        w, dw, wdot, v, dv, vdot, ph = motion
         dwdot, dvdot, wdd, vdd, phdd = section_rates(q, qd, p, kd)
         X = kd.xa[p]
         W = kd.wa[p]
@@ -79,7 +80,7 @@ def outputs(psi, q, qd, u, nl, kd):
                                                                          + ph * math.cos(2.0 * th))
         pya = 0.0
         if kd.aero:  # the section loads of the equations of motion (A1-A2)
-            UT0, UP0, dUT, dUP, ph_, s_th, c_th, kL, kD, xA, _, _ = section_aero(q, p, kd, setup)
+            UT0, UP0, dUT, dUP, ph_, s_th, c_th, kL, kD, xA, _, _ = section_aero(motion, p, kd, setup)
             pya, pza, qxa = strip(UT0, UP0, dUT, dUP, ph_, s_th, c_th, kL, kD, xA, nl)
             py = py + pya
             pz = pz + pza
