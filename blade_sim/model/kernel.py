@@ -59,7 +59,7 @@ from .jit import kernel
 from .kinematics import elastic_velocity, field_acceleration, section_motion
 from .signals import Input
 
-__all__ = ["rhs", "rhs_jac", "section_loads_setup"]
+__all__ = ["rhs", "rhs_jac", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup"]
 
 
 @kernel
@@ -139,9 +139,20 @@ def _project(F, k, py, pz, qx, p, kd):
 
 
 @kernel
-def aero_forces(psi, q, u, nl, kd, J, jac):
-    """The generalized aerodynamic forces (3N,) at q (A1-A2), and when ``jac`` their Jacobian d/dq added into J
-    (3N, 6N; not touched otherwise).
+def aero_forces(psi, q, u, nl, kd):
+    """The generalized aerodynamic forces (3N,) at q: the strip loads (A1-A2) projected on the modes."""
+    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
+    F = np.zeros((q.shape[0] // 2, 1))
+    for p in range(kd.xa.shape[0]):
+        a = section_aero(section_motion(q, p, kd), p, kd, setup)
+        py, pz, qx = strip(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], nl)
+        _project(F, 0, py, pz, qx, p, kd)
+    return F[:, 0]
+
+
+@kernel
+def aero_jacobian(psi, q, u, nl, kd, J):
+    """``aero_forces`` at q, and their Jacobian d/dq added into J (3N, 6N).
 
     The section loads are quadratic in (dU_T, dU_P) and linear in phi (``strip``), so their gradient is exact by
     central differences of ``strip`` with unit steps (forward ones for the affine linear loads, nl = 0); dU_T, dU_P,
@@ -149,13 +160,11 @@ def aero_forces(psi, q, u, nl, kd, J, jac):
     n = q.shape[0]
     setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
     F = np.zeros((n // 2, 1))
-    e = np.zeros(n) if jac else q  # the unit states of the Jacobian (unused without it)
+    e = np.zeros(n)
     for p in range(kd.xa.shape[0]):
         UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, _, Vx = section_aero(section_motion(q, p, kd), p, kd, setup)
         py, pz, qx = strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
         _project(F, 0, py, pz, qx, p, kd)
-        if not jac:
-            continue
         a1, a2, a3 = strip(UT0, UP0, dUT + 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
         if nl != 0.0:
             b1, b2, b3 = strip(UT0, UP0, dUT - 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
@@ -207,7 +216,7 @@ def rhs(psi, q, u, nl, kd):
     ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
     F = structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
     if kd.aero:
-        F = F + aero_forces(psi, q, u, nl, kd, F.reshape(n3, 1), False)
+        F = F + aero_forces(psi, q, u, nl, kd)
     return _rate(q, F, kd.Minv)
 
 
@@ -223,7 +232,7 @@ def rhs_jac(psi, q, u, nl, kd, J):
     Ja = np.zeros((n3, n))
     structural_jacobian(q[:n3], q[n3:], c2t, s2t, ax, nl, kd, Ja)
     if kd.aero:
-        F = F + aero_forces(psi, q, u, nl, kd, Ja, True)
+        F = F + aero_jacobian(psi, q, u, nl, kd, Ja)
     for i in range(n3):
         for k in range(n):
             J[i, k] = 1.0 if k == n3 + i else 0.0
