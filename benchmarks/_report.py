@@ -18,7 +18,6 @@ only through the FMU).
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import json
 import os
 import platform
@@ -230,16 +229,12 @@ def load_scenario_with(path: Path, changes: dict | None = None):
     return scenario_from_dict(data, str(path), text, Path(path).parent)
 
 
-class SerialExecutor(cf.Executor):
-    """A ``concurrent.futures`` executor that runs each call at once in this process (for ``sweep(executor=...)``)."""
+def SerialExecutor():
+    """The sweep's executor that runs each call at once in this process (``blade_sim.sweep.SerialExecutor``; the
+    private ``_Serial`` of older checkouts)."""
+    from blade_sim import sweep
 
-    def submit(self, fn, *args, **kwargs):
-        f = cf.Future()
-        try:
-            f.set_result(fn(*args, **kwargs))
-        except BaseException as e:  # noqa: BLE001 - handed to the caller through the future
-            f.set_exception(e)
-        return f
+    return (getattr(sweep, "SerialExecutor", None) or sweep._Serial)()
 
 
 # --- shims: names that are not public API, or that are being renamed (new name first, old name second) ---
