@@ -34,7 +34,7 @@ import scipy.linalg
 from .blade import Blade
 from .errors import InputError
 
-__all__ = ["ModeSet", "RotatingModes", "SpanGrid", "solve_modes", "DOFS"]
+__all__ = ["ModeSet", "RotatingModes", "SpanGrid", "solve_modes", "centrifugal_tension", "DOFS"]
 
 DOFS = ("flap", "lag", "torsion")
 
@@ -168,7 +168,7 @@ def _mesh(stations: np.ndarray, n_elements: int) -> np.ndarray:
     return np.concatenate(nodes)
 
 
-def _tension(blade: Blade, omega: float, precone: float, x: np.ndarray) -> np.ndarray:
+def centrifugal_tension(blade: Blade, omega: float, precone: float, x: np.ndarray) -> np.ndarray:
     """Centrifugal tension T(x) = Omega^2 cos(bp) int_x^l m(s)(e1 + s cos bp) ds, N; exact for linear m(s).
 
     The integrand is quadratic on each station interval, so Simpson's rule per interval is exact.
@@ -299,7 +299,7 @@ def solve_modes(blade: Blade, rotor_speed: float, n_modes: int = 1, *, precone: 
         basis = _element_basis(nodes)
         xq = (nodes[:-1, None] + _GX[None, :] * h[:, None])  # (n_el, 5)
         props = blade.at(xq)
-        T = _tension(blade, rotor_speed, beta, xq)
+        T = centrifugal_tension(blade, rotor_speed, beta, xq)
         theta = pitch + (props["twist"] if include_twist else 0.0)
         theta = np.broadcast_to(theta, xq.shape)
         sols = {d: _solve_dof(d, basis, props, T, rotor_speed, beta, n_modes, theta) for d in DOFS}

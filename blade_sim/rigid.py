@@ -82,7 +82,9 @@ class RigidRotor:
         self.twist = p["twist"]
         self.area = math.pi * (blade.hub_offset + blade.length * self.cb) ** 2
 
-    def _loads(self, V0, nu, theta_GS):
+    def section_loads(self, V0, nu, theta_GS):
+        """p_y, p_z (N/m) and the angle of attack (rad) at the span points, for axial wind V0 and induced velocity
+        nu (m/s) at collective pitch theta_GS (rad)."""
         t = self.turbine
         UP = np.full_like(self.UT, (V0 - nu) * self.cb)
         th = theta_GS + self.twist
@@ -90,7 +92,7 @@ class RigidRotor:
                                 t.lift_slope, t.Cd0)
         return py, pz, angle_of_attack(self.UT, UP, th)
 
-    def _induction(self, V0, theta_GS):
+    def induction(self, V0, theta_GS):
         """Axial induction a = nu / V0 of uniform momentum theory at each pitch in theta_GS (array), in closed form.
 
         With sin(alpha_e) for alpha_e (``blade_sim.aero``) p_z is linear in U_P = (V0 - nu) cos(beta_p), so the
@@ -136,7 +138,7 @@ class RigidRotor:
         t = self.turbine
         th_GS = np.asarray(theta_GS, dtype=float)
         if induced and V0 > 0:
-            a, _ = self._induction(V0, th_GS)
+            a, _ = self.induction(V0, th_GS)
         else:
             a = np.zeros(th_GS.shape)
         nu = a * V0
@@ -152,18 +154,18 @@ class RigidRotor:
         B, rho, cb, w = t.n_blades, t.rho, self.cb, self.w
 
         def residual(a_ind):
-            _, pz, _ = self._loads(V0, a_ind * V0, theta_GS)
+            _, pz, _ = self.section_loads(V0, a_ind * V0, theta_GS)
             return B * cb * (pz @ w) - thrust_coefficient(a_ind) * 0.5 * rho * self.area * V0**2
 
         nu = 0.0
         loads = None  # the loads at the final nu, when already computed
         if induced and V0 > 0:
-            a_ind, flag = (float(v) for v in self._induction(V0, theta_GS))
+            a_ind, flag = (float(v) for v in self.induction(V0, theta_GS))
             if flag == 2:
                 warnings.warn(f"V0 = {V0:.4g} m/s: the rotor thrust exceeds what momentum theory with Buhl's "
                               "correction can carry (axial induction clamped at 1)", RuntimeWarning, stacklevel=2)
             if flag == 0:  # check the closed form on the loads at the root (needed below anyway)
-                loads = self._loads(V0, a_ind * V0, theta_GS)
+                loads = self.section_loads(V0, a_ind * V0, theta_GS)
                 k = 0.5 * rho * self.area * V0**2
                 if abs(B * cb * (loads[1] @ w) - thrust_coefficient(a_ind) * k) > 1e-9 * max(k, 1.0):
                     a_ind = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-13)  # not affine: solve numerically
@@ -173,7 +175,7 @@ class RigidRotor:
                               "momentum theory's validity (Buhl's empirical thrust used)", RuntimeWarning,
                               stacklevel=2)
             nu = a_ind * V0
-        py, pz, alpha = loads if loads is not None else self._loads(V0, nu, theta_GS)
+        py, pz, alpha = loads if loads is not None else self.section_loads(V0, nu, theta_GS)
         return RigidRotorPoint(V0=float(V0), theta_GS=float(theta_GS), power=float(B * t.Omega * ((py * self.r) @ w)),
                                thrust=float(B * cb * (pz @ w)), nu=float(nu),
                                induction=float(nu / V0) if V0 > 0 else 0.0, alpha_min=float(alpha.min()),

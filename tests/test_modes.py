@@ -140,9 +140,9 @@ def test_mode_normalization_and_generalized_quantities():
     mass = np.interp(x, b.r, b.mass)
     T0 = 36.0 * math.cos(b.precone) * np.trapezoid(mass * (b.hub_offset + x * math.cos(b.precone)), x)
     assert r.evaluate("flap", [0.0])[:, 0] == pytest.approx(0.0, abs=1e-14)
-    from blade_sim.modes import _tension
+    from blade_sim.modes import centrifugal_tension
 
-    assert _tension(b, 6.0, b.precone, np.array([0.0]))[0] == pytest.approx(T0, rel=1e-9)
+    assert centrifugal_tension(b, 6.0, b.precone, np.array([0.0]))[0] == pytest.approx(T0, rel=1e-9)
 
 
 def test_mod0_frequencies_match_the_paper():

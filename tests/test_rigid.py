@@ -71,7 +71,7 @@ def test_no_induced_velocity_option():
 
 
 def test_closed_form_induction_solves_the_momentum_balance():
-    """The induced velocity from the affine thrust and the quadratic C_T pieces (RigidRotor._induction) is the root of
+    """The induced velocity from the affine thrust and the quadratic C_T pieces (RigidRotor.induction) is the root of
     the momentum balance that a bracketing solver finds, at low and high induction (Buhl's branch beyond 0.4) and
     on the vectorized power curve."""
     import scipy.optimize
@@ -85,10 +85,10 @@ def test_closed_form_induction_solves_the_momentum_balance():
     for V0 in (3.0, 6.0, 8.0, 14.0):
         for th in np.radians([-20.0, -5.0, 0.0, 5.0, 12.0]):
             def residual(a, V0=V0, th=th):
-                _, pz, _ = R._loads(V0, a * V0, th)
+                _, pz, _ = R.section_loads(V0, a * V0, th)
                 return B * cb * (pz @ w) - thrust_coefficient(a) * 0.5 * PAPER.rho * R.area * V0**2
 
-            a, flag = (float(v) for v in R._induction(V0, th))
+            a, flag = (float(v) for v in R.induction(V0, th))
             if flag == 0:
                 ref = scipy.optimize.brentq(residual, 0.0, 1.0, xtol=1e-14)
                 assert a == pytest.approx(ref, abs=1e-11)

@@ -13,6 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..modes import centrifugal_tension
+
 __all__ = ["KernelData", "assemble"]
 
 
@@ -197,7 +199,7 @@ def assemble(blade, options, turbine, modes, precone: float, hub_height: float) 
     def mass(s):
         return np.interp(s, blade.r, blade.mass)
 
-    T0 = Om**2 * cb * _span_integral_from(blade, np.zeros(1), lambda s: mass(s) * (blade.hub_offset + s * cb))[0]
+    T0 = centrifugal_tension(blade, Om, beta, np.zeros(1))[0]
     arrays = dict(
         Minv=1.0 / Mdiag, K0=K0, Kc=Kc2, Ks=Ks2, Fc=Fc, Fs=Fs, F0=F0, G=Gm, Fay=Fay, Faz=Faz, KT=KT, Ccor=C,
         xa=xa, wa=wa, ra=blade.hub_offset + xa * cb, ba=0.5 * pa["chord"], tw=pa["twist"], stw=np.sin(pa["twist"]),

@@ -60,7 +60,7 @@ def rigid_power(sim, t, psi):
     for tk, pk in zip(t, psi):
         V = inp.V0 * math.cos(inp.inclination) * shadow(pk, o.shadow_amplitude, o.shadow_half_width)
         V += sum(g.amplitude * math.cos(g.frequency * tk + g.phase) * g.direction[2] for g in o.gusts)
-        py, _, _ = R._loads(V, inp.nu, inp.theta_GS)
+        py, _, _ = R.section_loads(V, inp.nu, inp.theta_GS)
         out.append(m.Omega * float((py * R.r) @ R.w))
     return np.array(out)
 
