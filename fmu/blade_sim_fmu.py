@@ -98,7 +98,7 @@ def _stable_copy(resources: Path):
 
                 shutil.rmtree(tmp, ignore_errors=True)
         return target, None
-    except (OSError, ValueError) as e:  # an unwritable cache: the resources folder, the numpy kernels
+    except (OSError, ValueError) as e:  # an unwritable cache: the resources folder, the plain-Python kernels
         return None, f"cannot write the kernel cache under {_cache_base()} ({e})"
 
 
@@ -254,8 +254,8 @@ class BladeSim(Fmi2Slave):
                                       "(blade_sim's Sink interface, viewers.mcap_sink); empty: no recording", **par))
         self.register_variable(Boolean("use_numba", description="compiled kernels (numba, if the host has it): "
                                        "compiled once per machine and blade-sim version into a cache (about "
-                                       f"{_COMPILE_S} s), loaded from it later; false: plain-Python kernels, about 40x "
-                                       "slower", **par))
+                                       f"{_COMPILE_S} s), loaded from it later; false: the same kernels as plain "
+                                       "Python, much slower", **par))
         self._in_index = {}  # value reference -> index in _vals
         self._out_index = {}  # value reference -> index in OUTPUT_NAMES
         for name, unit, _, descr in _INPUTS:
@@ -360,11 +360,11 @@ class BladeSim(Fmi2Slave):
         self._effective = sc
         jit = bool(self.use_numba)
         if jit and KERNEL_BACKEND != "numba":
-            self.log("use_numba: numba is not installed on this host, the plain-Python kernels run (about 100x slower)",
+            self.log("use_numba: numba is not installed on this host, the plain-Python kernels run (much slower)",
                      Fmi2Status.warning)
             jit = False
         elif jit and _CACHE_PROBLEM:
-            self.log(f"use_numba: {_CACHE_PROBLEM}; the plain-Python kernels run (about 100x slower) instead of "
+            self.log(f"use_numba: {_CACHE_PROBLEM}; the plain-Python kernels run (much slower) instead of "
                      "compiling for about a minute at every instantiation", Fmi2Status.warning)
             jit = False
         self._catch_all = not jit  # plain kernels can issue floating-point warnings

@@ -262,7 +262,7 @@ def test_state_save_restore_is_exact():
 
 def test_moment_curvature_converges_to_force_summation():
     """Two independent routes to the root moments of the static, axisymmetric equilibrium: force summation of the
-    pointwise loads (blade_sim.loads) and moment-curvature of the Galerkin solution (blade_sim.equations). Without
+    pointwise loads (blade_sim.model.outputs) and moment-curvature of the Galerkin solution (blade_sim.model). Without
     built-in twist the modes represent the root curvature well and the two converge with the number of modes;
     force summation is converged already at 2 modes (the paper's warning about moment-curvature, quantified)."""
     from scipy.optimize import fsolve
