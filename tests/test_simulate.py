@@ -122,3 +122,29 @@ def test_scenario_toml_round_trip(name):
     a = load_scenario(path)
     b = scenario_from_dict(tomllib.loads(text), "rt", text, path.parent)
     assert a.inputs == b.inputs and a.options == b.options and a.duration == b.duration
+
+
+def test_a_diverging_run_keeps_its_samples(tmp_path, cli):
+    """As scipy's solve_ivp result: a run that diverges returns what it computed before (status -1, a message naming
+    the time and the DOF), recorded samples and sinks included; the command line writes that table and exits 1."""
+    from blade_sim.errors import NumericalError
+    from blade_sim.simulate import SimulationDiverged
+    from blade_sim.sinks import MemorySink
+
+    text = DEFAULT.read_text().replace("x_A_over_l = 0.001", "x_A_over_l = 0.1")  # torsion diverges in 13 revs
+    text = text.replace("revolutions = 4 ", "revolutions = 40 ")
+    assert text.count("0.1 ") and "revolutions = 40" in text
+    path = tmp_path / "divergent.toml"
+    path.write_text(text)
+    sc = load_scenario(path)
+    sink = MemorySink()
+    res = simulate_scenario(sc, progress=False, sinks=(sink,))
+    assert res.status == -1 and not res.success and "diverged" in res.message and "torsion" in res.message
+    T = 2 * math.pi / sc.turbine.Omega
+    assert 1 < len(res.t) < round(sc.duration / sc.output_dt) + 1  # some samples, not all
+    assert np.all(np.isfinite(res.values)) and np.all(np.diff(res.t) > 0) and res.t[-1] < sc.duration
+    assert sink.closed and sink.n == len(res.t) and np.array_equal(sink.cat("t"), res.t)
+    assert issubclass(SimulationDiverged, NumericalError) and res.t[-1] > 0.1 * T
+    out = tmp_path / "o.csv"
+    code, _, err = cli("simulate", path, "--out", out)
+    assert code == 1 and "diverged" in err and len(np.loadtxt(out, delimiter=",", skiprows=1)) == len(res.t)
