@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, make_dataclass
+from operator import attrgetter
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from ..errors import InputError
 from ..modes import RotatingModes, solve_modes
 from .assembly import KernelData, assemble
 from .inflow import Gust
-from .jit import plain
+from .jit import entry_point, plain
 from .kernel import rhs as _rhs
 from .outputs import outputs as _outputs
 from .signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES
@@ -51,9 +52,12 @@ class ModelOptions:
     n_aero: int = 20
 
 
+_VALUES = attrgetter(*INPUT_NAMES)
+
+
 def _vector(self, t_s: float = 0.0) -> np.ndarray:
     """The kernel's input vector: the inputs in order, then the time t (s) for the gusts."""
-    return np.array([getattr(self, n) for n in INPUT_NAMES] + [t_s], dtype=float)
+    return np.array(_VALUES(self) + (t_s,), dtype=float)
 
 
 Inputs = make_dataclass("Inputs", [(s.name, float, field(default=s.default)) for s in INPUTS], frozen=True,
@@ -101,7 +105,12 @@ class BladeModel:
         return inputs.vector(psi / self.Omega if t is None else t)
 
     def _call(self, psi, q, u, nl):
-        return self.kernel(_rhs)(float(psi), np.ascontiguousarray(q, dtype=float), u, float(nl), self.data)
+        q = np.ascontiguousarray(q, dtype=float)
+        f = self.__dict__.get("_rhs")
+        if f is None:  # compiled: the entry point of these argument types (no typing of the kernel data per call)
+            f = entry_point(_rhs, (float(psi), q, u, float(nl), self.data)) if self.jit else plain(_rhs)
+            object.__setattr__(self, "_rhs", f)
+        return f(float(psi), q, u, float(nl), self.data)
 
     def rhs(self, psi: float, q: np.ndarray, inputs, t: float | None = None, linear: bool = False):
         """q' (d/dpsi) of the nonlinear system, or of the linear one (N = 0) when ``linear``."""
