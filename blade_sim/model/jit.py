@@ -17,20 +17,23 @@ except ImportError:  # pragma: no cover - hosts without numba run the plain func
     numba = None
     CPUDispatcher = ()
 
-__all__ = ["kernel", "plain", "entry_point", "BACKEND"]
+__all__ = ["kernel", "plain", "entry_point", "span", "total", "BACKEND"]
 
 BACKEND = "numba" if numba is not None else "python"
 
 
-def kernel(f=None, *, inline: bool = True):
+def kernel(f=None, *, inline: bool = True, python=None):
     """Compile f with numba (cached; inlined into compiled callers unless ``inline`` is False, for large helpers
-    called from several places), or return it unchanged without numba. Use as ``@kernel`` or
-    ``@kernel(inline=False)``."""
+    called from several places), or return it unchanged without numba. ``python``: what stands for f in plain
+    Python when that is not f itself (``span``, ``total``). Use as ``@kernel`` or ``@kernel(inline=False)``."""
     if f is None:
-        return lambda g: kernel(g, inline=inline)
-    if numba is None:
-        return f
-    return numba.njit(cache=True, inline="always" if inline else "never")(f)
+        return lambda g: kernel(g, inline=inline, python=python)
+    d = f if numba is None else numba.njit(cache=True, inline="always" if inline else "never")(f)
+    if not isinstance(d, CPUDispatcher):  # no numba, or NUMBA_DISABLE_JIT
+        return f if python is None else python
+    if python is not None:
+        _PLAIN[id(d)] = (d, python)
+    return d
 
 
 _PLAIN: dict = {}
@@ -71,3 +74,25 @@ def entry_point(f, args):
         return f.compile(tuple(numba.typeof(a) for a in args))
     except Exception:  # pragma: no cover - any numba API difference: the plain dispatcher
         return f
+
+
+def _all_points(n):
+    return (slice(0, n),)
+
+
+def _sum(x):
+    return x.sum()
+
+
+@kernel(python=_all_points)
+def span(n):
+    """The spanwise points of a quadrature loop, ``for p in span(n)``: one at a time compiled, all n at once in plain
+    Python (p a slice: the section functions then work on numpy arrays of the points)."""
+    return range(n)
+
+
+@kernel(python=_sum)
+def total(x):
+    """A term of a sum over the points of ``span``: the value itself compiled, its sum over the points in plain
+    Python."""
+    return x

@@ -55,7 +55,7 @@ import numpy as np
 
 from .aero import strip
 from .inflow import air_velocity, wind_at
-from .jit import kernel
+from .jit import kernel, span, total
 from .kinematics import elastic_velocity, field_acceleration, section_motion
 from .signals import Input
 
@@ -127,15 +127,15 @@ def section_aero(motion, p, kd, setup):
 
 @kernel
 def _project(F, k, py, pz, qx, p, kd):
-    """Add the virtual work of the section loads p_y, p_z, q_x at aerodynamic point p on the modes to column k of
-    F (the Gauss weight and the normalization included)."""
+    """Add the virtual work of the section loads p_y, p_z, q_x at aerodynamic point p (or points, ``span``) on the
+    modes to column k of F (the Gauss weight and the normalization included)."""
     N = kd.n_modes
     l = kd.length
     wp = kd.wa[p] / kd.force_scale
     for j in range(N):
-        F[j, k] += l * wp * pz * kd.eta[j, p]
-        F[N + j, k] -= l * wp * py * kd.gam[j, p]
-        F[2 * N + j, k] += wp * qx * kd.phs[j, p]
+        F[j, k] += total(l * wp * pz * kd.eta[j, p])
+        F[N + j, k] -= total(l * wp * py * kd.gam[j, p])
+        F[2 * N + j, k] += total(wp * qx * kd.phs[j, p])
 
 
 @kernel
@@ -143,7 +143,7 @@ def aero_forces(psi, q, u, nl, kd):
     """The generalized aerodynamic forces (3N,) at q: the strip loads (A1-A2) projected on the modes."""
     setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
     F = np.zeros((q.shape[0] // 2, 1))
-    for p in range(kd.xa.shape[0]):
+    for p in span(kd.xa.shape[0]):
         a = section_aero(section_motion(q, p, kd), p, kd, setup)
         py, pz, qx = strip(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], nl)
         _project(F, 0, py, pz, qx, p, kd)

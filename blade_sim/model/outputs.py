@@ -27,7 +27,7 @@ import numpy as np
 
 from .aero import strip
 from .frames import blade_to_ground
-from .jit import kernel
+from .jit import kernel, span, total
 from .kernel import section_aero, section_loads_setup
 from .kinematics import field_acceleration, section_motion, section_rates
 from .signals import OUTPUTS, Input, Output
@@ -64,7 +64,7 @@ def outputs(psi, q, qd, u, nl, kd):
     cor0 = 0.0
     cor1 = 0.0
     power = 0.0
-    for p in range(kd.xa.shape[0]):
+    for p in span(kd.xa.shape[0]):
         motion = section_motion(q, p, kd)
         w, dw, wdot, v, dv, vdot, ph = motion
         dwdot, dvdot, wdd, vdd, phdd = section_rates(q, qd, p, kd)
@@ -76,8 +76,8 @@ def outputs(psi, q, qd, u, nl, kd):
         px = m * (Om * Om * (r - w * sb) * cb + nl * 2.0 * Om * vdot * cb + ax)
         py = -m * (vdd - Om * Om * v - 2.0 * Om * wdot * sb) + m * ay
         pz = -m * (wdd + 2.0 * Om * vdot * sb + Om * Om * r * sb - Om * Om * w * sb * sb) + m * az
-        qx = -m * kd.kma[p] * phdd - m * kd.kka[p] * (Om * cb) ** 2 * (0.5 * math.sin(2.0 * th)
-                                                                         + ph * math.cos(2.0 * th))
+        qx = -m * kd.kma[p] * phdd - m * kd.kka[p] * (Om * cb) ** 2 * (0.5 * np.sin(2.0 * th)
+                                                                         + ph * np.cos(2.0 * th))
         pya = 0.0
         if kd.aero:  # the section loads of the equations of motion (A1-A2)
             UT0, UP0, dUT, dUP, ph_, s_th, c_th, kL, kD, xA, _, _ = section_aero(motion, p, kd, setup)
@@ -89,15 +89,15 @@ def outputs(psi, q, qd, u, nl, kd):
         # with c = v'v_dot' + w'w_dot': its integrals int p_y dx and int x p_y dx by exchanging the order of
         # integration
         c = dv * dvdot + dw * dwdot
-        cor0 += W * (c * kd.Wm0[p])
-        cor1 += W * (c * kd.Wm1[p])
-        Fx += W * px
-        Fy += W * py
-        Fz += W * pz
-        Mx += W * qx
-        M_out += W * (X * pz - w * px)
-        M_in += W * (X * py - v * px)
-        power += W * (pya * r)
+        cor0 += total(W * (c * kd.Wm0[p]))
+        cor1 += total(W * (c * kd.Wm1[p]))
+        Fx += total(W * px)
+        Fy += total(W * py)
+        Fz += total(W * pz)
+        Mx += total(W * qx)
+        M_out += total(W * (X * pz - w * px))
+        M_in += total(W * (X * py - v * px))
+        power += total(W * (pya * r))
     Fy = Fy + nl * 2.0 * Om * cb * cor0
     M_in = M_in + nl * 2.0 * Om * cb * cor1
     # moment-curvature at the root
