@@ -3,7 +3,11 @@
 ``kernel`` compiles with numba's on-disk cache and inlines the function into compiled callers (a call boundary
 would pay reference counting on every array of the kernel data). ``plain`` gives the same function as pure Python
 with every kernel it calls replaced by its plain version (``use_numba = false`` in the FMU, and the check of the
-compiled code against Python). ``entry_point`` skips numba's type resolution on hot calls from Python.
+compiled code against Python). ``span`` and ``total`` let one quadrature loop run point by point compiled and
+on numpy arrays of all points in plain Python. ``entry_point`` skips numba's type resolution on hot calls.
+
+numba's cache checks only the file of the function it compiled: after an edit of a helper in another file, delete
+the ``*.nbi``/``*.nbc`` files of ``__pycache__`` (a fresh install or FMU cache folder starts clean).
 """
 
 from __future__ import annotations
