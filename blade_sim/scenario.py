@@ -159,7 +159,8 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     if not (isinstance(damping, list) and len(damping) == 3):
         raise InputError(source, "model.damping", f"must be a list of 3 damping ratios (flap, lag, torsion), "
                          f"got {damping!r}")
-    damping = tuple(rd.num({"v": d}, "model", "v", 0.0, 0.0, 1.0, "damping ratio") for d in damping)
+    damping = tuple(rd.num({f"damping[{i}]": d}, "model", f"damping[{i}]", 0.0, 0.0, 1.0, "damping ratio")
+                    for i, d in enumerate(damping))
     gravity = rd.flag(model, "model", "gravity", True)
     aero = rd.flag(model, "model", "aero", True)
     linear = rd.flag(model, "model", "linear", False)

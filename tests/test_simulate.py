@@ -59,6 +59,7 @@ BAD_SCENARIOS = [
     ('blade = "builtin:mod0"\n[operating]\nV0 = 80.5\n', "operating.V0", "[0, 80]"),  # the input's range
     ('blade = "builtin:mod0"\n[operating]\nV0 = 8.0\nV0_over_tip_speed = 0.1\n', "operating.V0", "either"),
     ('blade = "builtin:mod0"\n[tower_shadow]\namplitude = 1.5\n', "tower_shadow.amplitude", "[0, 1]"),
+    ('blade = "builtin:mod0"\n[model]\ndamping = [0.0, 2.0, 0.0]\n', "model.damping[1]", "[0, 1]"),
     ('blade = "builtin:mod0"\n[wind]\nshear_form = "log"\n', "wind.shear_form", "'taylor'"),
     ('blade = "builtin:mod0"\n[model]\nn_modes = 0\n', "model.n_modes", "[1, 10]"),
     ('blade = "builtin:mod0"\n[simulation]\nrevolutions = -1\n', "simulation.revolutions", "(0,"),
