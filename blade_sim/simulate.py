@@ -20,9 +20,11 @@ from .errors import InputError, NumericalError
 from .integrators import DIVERGENCE_LIMIT, outputs_at, rk4, step_outputs
 from .model import BladeModel, Inputs, build_model
 from .model.aero import ALPHA_LINEAR
+from .model.blade_model import input_values
 from .model.jit import entry_point, plain
 from .model.kernel import rhs
-from .model.signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, Input
+from .model.signals import INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, Input
+from .modes import DOFS
 from .periodic import periodic_solution
 
 __all__ = ["Simulator", "SimulationDiverged", "SimulationResult", "simulate_scenario", "simulator_for", "check_inputs",
@@ -156,7 +158,7 @@ class Simulator:
 
     @staticmethod
     def _values_of(inputs: Inputs) -> list:
-        return [getattr(inputs, n) for n in INPUT_NAMES]
+        return list(input_values(inputs))
 
     def _set_values(self, vals) -> None:
         """Check the input values (the Inputs fields in order) and make them the inputs, with the induced velocity of
@@ -335,7 +337,7 @@ class Simulator:
 
     def _diverged(self, status, t, q, batch=None):
         N = self.model.n_modes
-        dof = ("flap", "lag", "torsion")[status // N]
+        dof = DOFS[status // N]
         return SimulationDiverged(t, f"{dof} mode {status % N + 1} (q[{status}])", float(q[status]), batch)
 
     def _check(self, status, t, q):

@@ -24,7 +24,7 @@ from .kernel import rhs as _rhs
 from .outputs import outputs as _outputs
 from .signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES
 
-__all__ = ["ModelOptions", "Inputs", "BladeModel", "build_model"]
+__all__ = ["ModelOptions", "Inputs", "BladeModel", "build_model", "input_values"]
 
 
 @dataclass(frozen=True)
@@ -52,12 +52,12 @@ class ModelOptions:
     n_aero: int = 20
 
 
-_VALUES = attrgetter(*INPUT_NAMES)
+input_values = attrgetter(*INPUT_NAMES)  # the values of an Inputs in the kernel's order, as a tuple
 
 
 def _vector(self, t_s: float = 0.0) -> np.ndarray:
     """The kernel's input vector: the inputs in order, then the time t (s) for the gusts."""
-    return np.array(_VALUES(self) + (t_s,), dtype=float)
+    return np.array(input_values(self) + (t_s,), dtype=float)
 
 
 Inputs = make_dataclass("Inputs", [(s.name, float, field(default=s.default)) for s in INPUTS], frozen=True,
