@@ -59,7 +59,7 @@ from .jit import kernel, span, total
 from .kinematics import elastic_velocity, field_acceleration, section_motion
 from .signals import Input
 
-__all__ = ["rhs", "rhs_jac", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup"]
+__all__ = ["rhs", "rhs_jac", "stiff_part", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup"]
 
 
 @kernel
@@ -233,8 +233,29 @@ def rhs_jac(psi, q, u, nl, kd, J):
     structural_jacobian(q[:n3], q[n3:], c2t, s2t, ax, nl, kd, Ja)
     if kd.aero:
         F = F + aero_jacobian(psi, q, u, nl, kd, Ja)
+    _rate_jacobian(Ja, kd.Minv, J)
+    return _rate(q, F, kd.Minv)
+
+
+@kernel
+def _rate_jacobian(Ja, Minv, J):
+    """d(q')/dq into J from the Jacobian Ja (3N, 6N) of the generalized forces: [[0, I], M^-1 Ja]."""
+    n3, n = Ja.shape
     for i in range(n3):
         for k in range(n):
             J[i, k] = 1.0 if k == n3 + i else 0.0
-            J[n3 + i, k] = kd.Minv[i] * Ja[i, k]
-    return _rate(q, F, kd.Minv)
+            J[n3 + i, k] = Minv[i] * Ja[i, k]
+
+
+@kernel
+def stiff_part(u, kd, J):
+    """The constant-coefficient structural part of L at the inputs u into J (6N, 6N): [[0, I], -M^-1 [K, G]] with
+    the stiffness and damping of S1-S3, I1 and D1 at the collective pitch, without the periodic tension of G1/H1
+    and without aerodynamics. It holds the stiff frequencies (torsion at 29.6/rev): the part that the exponential
+    integrator (``blade_sim.integrators``) takes exactly; the rest of q' is rhs - stiff_part q."""
+    n3 = kd.Minv.shape[0]
+    c2t, s2t = _pitch(u)
+    z = np.zeros(n3)
+    Ja = np.zeros((n3, 2 * n3))
+    structural_jacobian(z, z, c2t, s2t, 0.0, 0.0, kd, Ja)
+    _rate_jacobian(Ja, kd.Minv, J)
