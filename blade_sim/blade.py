@@ -20,10 +20,15 @@ A blade file (TOML, SI units, angles in degrees where the key says ``_deg``) has
     # optional, zero when absent:
     k_m1      = [0.0, 0.0]           # m, mass radius of gyration about the chord line (thin plate: 0)
     x_A       = [0.0, 0.0]           # m, aerodynamic centre ahead of the elastic axis
-    x_II      = [0.0, 0.0]           # m, tension centre ahead of the elastic axis
+    x_II      = [0.0, 0.0]           # m, tension centre ahead of the elastic axis: must be 0 (see below)
 
 Between stations every property is interpolated linearly. The short form ``[uniform]`` takes ``length`` (m) and the
 same keys as scalars.
+
+``x_II`` must be zero everywhere (the paper's value): the equations of motion (``blade_sim.model.kernel``) have no
+tension-centre offset terms (Eqs. 2, 3 and 5), so a nonzero value is refused, an InputError naming the file and
+``stations.x_II[k]`` (or ``uniform.x_II``) for a file, a ValueError for a Blade built in code. The field is kept
+so that files stating ``x_II = 0`` read, and the moment-curvature root moments keep the paper's formula with it.
 """
 
 from __future__ import annotations
@@ -47,6 +52,18 @@ _OPTIONAL = ("k_m1", "x_A", "x_II")
 _POSITIVE = {"mass", "EI_flap", "EI_lag", "GJ", "k_m"}
 _NONNEGATIVE = {"chord", "k_m1"}
 _BLADE_KEYS = {"name", "hub_offset", "precone_deg", "description"}
+X_II_RULE = ("must be 0: the equations of motion have no tension-centre offset terms (the paper's Eqs. 2, 3 and 5 "
+             "with x_II = 0)")
+
+
+def _nonzero_x_II(x_II) -> int | None:
+    """The first station index where x_II is a nonzero number (NaN is left to the finiteness check), or None."""
+    try:
+        a = np.atleast_1d(np.asarray(x_II, dtype=float))
+    except (TypeError, ValueError):
+        return None  # not numbers: the array checks say so
+    bad = np.abs(a) > 0.0
+    return int(np.argmax(bad)) if bad.any() else None
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,7 +80,8 @@ class Blade:
         k_m: polar mass radius of gyration, m (k_m^2 = k_m1^2 + k_m2^2).
         k_m1: mass radius of gyration about the chord line, m (0 for the paper's thin plate).
         chord: m.  twist: built-in twist theta_G0, rad.
-        x_A: aerodynamic centre ahead of the elastic axis, m.  x_II: tension centre ahead of it, m.
+        x_A: aerodynamic centre ahead of the elastic axis, m.  x_II: tension centre ahead of it, m; must be 0
+            (the equations of motion have no x_II terms; a nonzero value raises ValueError, see the module).
         hub_offset: e1, m.  precone: beta_p, rad.
         source: the file it came from, for messages.
     """
@@ -85,6 +103,11 @@ class Blade:
     source: str = "<blade>"
 
     FIELDS = ("mass", "EI_flap", "EI_lag", "GJ", "k_m", "k_m1", "chord", "twist", "x_A", "x_II")
+
+    def __post_init__(self):
+        k = _nonzero_x_II(self.x_II)
+        if k is not None:
+            raise ValueError(f"{self.source}: x_II[{k}] = {float(np.asarray(self.x_II)[k])!r}: {X_II_RULE}")
 
     @property
     def length(self) -> float:
@@ -249,6 +272,9 @@ def _table(src, data: dict, name: str, first: str) -> dict:
 
 
 def _assemble(name, r, vals, hub_offset, precone, src) -> Blade:
+    k = _nonzero_x_II(vals["x_II"])
+    if k is not None:  # a file's error names it (the Blade itself would raise a plain ValueError)
+        raise InputError(src, f"stations.x_II[{k}]", f"{X_II_RULE}, got {vals['x_II'][k]!r}")
     twist = np.radians(vals.pop("twist_deg"))
     b = Blade(name=name, r=r, twist=twist, hub_offset=hub_offset, precone=precone, source=src, **vals)
     _check_arrays(b)

@@ -90,6 +90,9 @@ BAD = [
     ("precone_deg = 2.5", "precone_deg = true", "blade.precone_deg", "must be a number"),
     ("r         = [0.0, 5.0, 10.0]", "r         = [1.0, 5.0, 10.0]", "stations.r[0]", "must be 0"),
     ("[stations]", "[stations\n", "toml", "not valid TOML"),
+    # the equations of motion have no tension-centre offset terms (Eqs. 2, 3, 5): x_II must be 0
+    ("x_A       = [0.01, 0.01, 0.01]", "x_A       = [0.01, 0.01, 0.01]\nx_II      = [0.0, 0.02, 0.0]",
+     "stations.x_II[1]", "must be 0: the equations of motion have no tension-centre offset terms"),
 ]
 
 
@@ -118,6 +121,47 @@ def test_uniform_short_form_errors_name_its_table(tmp_path):
     p = write(tmp_path, UNIFORM.replace("k_m = 0.2\n", ""))
     with pytest.raises(InputError, match=r"uniform\.k_m: missing required field"):
         load_blade(p)
+
+
+def test_x_II_zero_is_accepted_in_both_forms(tmp_path):
+    b = load_blade(write(tmp_path, GOOD.replace("x_A       = [0.01, 0.01, 0.01]",
+                                                "x_A       = [0.01, 0.01, 0.01]\nx_II      = [0.0, 0.0, -0.0]")))
+    np.testing.assert_array_equal(b.x_II, 0.0)
+    b = load_blade(write(tmp_path, UNIFORM + "x_II = 0.0\n", "u.toml"))
+    np.testing.assert_array_equal(b.x_II, 0.0)
+
+
+def test_nonzero_x_II_in_the_short_form_names_its_table(tmp_path):
+    p = write(tmp_path, UNIFORM + "x_II = 0.01\n")
+    with pytest.raises(InputError, match=r"uniform\.x_II: must be 0: the equations of motion") as ei:
+        load_blade(p)
+    assert str(p) in str(ei.value)
+
+
+def test_nonzero_x_II_in_code_is_a_value_error_not_an_input_error():
+    """Misuse of the Python API (a Blade built in code) raises a plain ValueError, naming x_II; x_II = 0 builds."""
+    from blade_sim.blade import uniform_blade
+
+    kw = dict(length=10.0, mass=10.0, EI_flap=1e6, GJ=1e5, k_m=0.2, chord=0.5)
+    assert np.all(uniform_blade(**kw, x_II=0.0).x_II == 0.0)
+    with pytest.raises(ValueError, match=r"x_II\[0\] = 0\.01: must be 0") as ei:
+        uniform_blade(**kw, x_II=0.01)
+    assert not isinstance(ei.value, InputError)
+    mod0 = load_blade(BUILTIN_BLADES["mod0"])
+    with pytest.raises(ValueError, match=r"x_II\[3\] = -0\.001: must be 0") as ei:
+        mod0.with_(x_II=np.where(np.arange(len(mod0.r)) == 3, -0.001, 0.0))
+    assert not isinstance(ei.value, InputError)
+    assert np.all(mod0.scaled(x_II=2.0).x_II == 0.0)  # a scaled zero is still zero
+
+
+def test_cli_nonzero_x_II_through_a_scenario_exits_2_naming_the_blade_file(tmp_path, cli):
+    blade = write(tmp_path, GOOD.replace("x_A       = [0.01, 0.01, 0.01]",
+                                         "x_A       = [0.01, 0.01, 0.01]\nx_II      = [0.001, 0.0, 0.0]"), "xii.toml")
+    sc = write(tmp_path, 'blade = "xii.toml"\n', "s.toml")
+    rc, _, err = cli("stability", sc, "--linear-only")
+    assert rc == 2 and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert str(blade) in err and "stations.x_II[0]" in err and "must be 0" in err, err
 
 
 def run_cli(*args) -> subprocess.CompletedProcess:
