@@ -92,6 +92,7 @@ def cmd_simulate(args) -> int:
           f"(moment-curvature {res.cyclic('mc_M_out', Om) / s:.5f}), in-plane {res.cyclic('root_M_in', Om) / s:.5f} "
           f"(moment-curvature {res.cyclic('mc_M_in', Om) / s:.5f})")
     print(f"aerodynamic power (one blade) {res['aero_power'][last].mean() / 1e3:.2f} kW")
+    print(_lift_range(sc).sentence())
     if args.plot:
         from .plotting import plot_response
 
@@ -131,7 +132,7 @@ def cmd_stability(args) -> int:
                                                                             else ""))
         return 0
     from .model import build_model
-    from .operating import operating_point, trim_scenario
+    from .operating import lift_range, operating_point, trim_scenario
     from .stability import stability
 
     trim_note = None
@@ -150,6 +151,8 @@ def cmd_stability(args) -> int:
         warnings.simplefilter("ignore", RuntimeWarning)  # they are in st.notes, printed below
         st = stability(model, inputs, linearized=not args.linear_only, check_steps=True)
     out = st.summary()
+    lr = lift_range(model, inputs)
+    out.update(lr.summary())
     if args.json:
         print(json.dumps(out))
         return 0
@@ -163,6 +166,7 @@ def cmd_stability(args) -> int:
         print(f"{lab:10s} {z:12.6f} {zn:16.6f}")
     print(f"least stable: {st.least_stable('linear')} (linear), "
           + (f"{st.least_stable('linearized')} (linearized)" if st.linearized is not None else ""))
+    print(lr.sentence())
     for n in st.notes:
         print(f"note: {n}")
     return 0
@@ -184,6 +188,7 @@ def cmd_run(args) -> int:
     from .simulate import simulate_scenario
 
     sc = load_scenario(path)
+    lift = _lift_range(sc)
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sinks, files = [], []
@@ -215,11 +220,20 @@ def cmd_run(args) -> int:
                f"tip lag mean {res['tip_lag'][last].mean():+.4f} m cyclic {res.cyclic('tip_lag', Om):.4f} m",
                f"cyclic root moments / (M_b Omega^2 l^2): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f}, "
                f"in-plane {res.cyclic('root_M_in', Om) / s:.5f} (force summation)",
-               f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW"]
+               f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW", lift.sentence()]
     summary += [f"wrote {f}" for f in [*files, csv]]
     (out / f"{sc.name}_summary.txt").write_text("\n".join(summary) + "\n")
     print("\n".join(summary))
     return 130 if res.interrupted else 0
+
+
+def _lift_range(sc):
+    """``blade_sim.operating.lift_range`` at the scenario's operating point (its start inputs)."""
+    from .model import build_model
+    from .operating import lift_range, operating_point
+
+    model = build_model(sc.blade, sc.options, sc.turbine)
+    return lift_range(model, operating_point(sc, model)[0])
 
 
 def _run_cosim(args, path, name: str) -> int:

@@ -45,3 +45,24 @@ def test_run_of_the_cosimulation_scenario_records_both_blades(cosim_scenario_run
     assert abs(b.batch.psi[0] - a.batch.psi[0] - 3.141592653589793) < 1e-12  # 180 deg apart
     assert (out / "mod0_rotor_cosim_b1.rrd").exists() and (out / "mod0_rotor_cosim_cosim.csv").exists()
     assert "b2: 151 samples" in (out / "mod0_rotor_cosim_summary.txt").read_text()
+
+
+@pytest.mark.filterwarnings("ignore:.*linear-lift range:RuntimeWarning")  # the simulator's, at high wind
+@pytest.mark.parametrize("name, beyond", [("mod0_high_wind", True), ("mod0_rated", False)])
+def test_run_summary_gives_the_angle_of_attack_and_the_span_beyond_the_linear_range(tmp_path, cli, name, beyond):
+    """The run's summary (printed and in <name>_summary.txt) has the line of blade_sim.operating.lift_range: the
+    numbers of ``blade-sim stability --json`` for the same scenario."""
+    import json
+
+    scenario = ROOT / "scenarios" / f"{name}.toml"
+    rc, out, err = cli("run", scenario, "--out-dir", tmp_path, "--revs", "0.1", "--no-rrd", "--no-mcap")
+    assert rc == 0, err
+    summary = (tmp_path / f"{name}_summary.txt").read_text()
+    rc, js, err = cli("stability", scenario, "--json", "--linear-only")
+    d = json.loads(js)
+    line = (f"max |alpha| {d['alpha_max_deg']:.2f} deg", f"{100 * d['span_fraction_beyond_linear']:.1f} % of the span "
+            "beyond +-10 deg")
+    for text in (out, summary):
+        assert all(s in text for s in line), text
+        assert ("beyond the linear-lift range" in text) == beyond
+    assert (d["alpha_max_deg"] > 10.0) == beyond and (d["span_fraction_beyond_linear"] > 0) == beyond

@@ -271,3 +271,67 @@ def test_bad_step_counts_are_refused(bad):
         stability(sim.model, sim.inputs, n_steps=bad)
     with pytest.raises(InputError, match="method"):
         stability(sim.model, sim.inputs, method="euler")
+
+
+HIGH_WIND = ROOT / "scenarios" / "mod0_high_wind.toml"
+
+
+@pytest.mark.parametrize("scenario, beyond", [(HIGH_WIND, True), (DEFAULT, False)], ids=["high wind", "rated"])
+def test_cli_stability_gives_the_angle_of_attack_and_the_span_beyond_the_linear_range(cli, scenario, beyond):
+    """blade-sim stability (text and --json): the largest |alpha| of the rigid blade over the revolution and the
+    span fraction beyond +-10 deg; high wind (trimmed to 133 kW at V0/(Omega R) = 0.20) leaves the range, rated
+    does not."""
+    import json
+
+    rc, out, err = cli("stability", scenario, "--json", "--linear-only")
+    assert rc == 0, err
+    d = json.loads(out)
+    a, f = d["alpha_max_deg"], d["span_fraction_beyond_linear"]
+    if beyond:
+        assert 10.0 < a < 30.0 and 0.05 < f < 0.6
+    else:
+        assert 3.0 < a < 10.0 and f == 0.0
+    rc, out, err = cli("stability", scenario, "--linear-only")
+    assert rc == 0, err
+    assert f"max |alpha| {a:.2f} deg" in out and f"{100 * f:.1f} % of the span beyond +-10 deg" in out
+    assert ("beyond the linear-lift range" in out) == beyond
+
+
+def test_lift_range_in_axial_uniform_wind_against_the_strip_angle_by_hand(tmp_path):
+    """Without shear, shadow or inclination the angle of attack is the same at every azimuth:
+    alpha(x) = theta_GS + theta_G0(x) + atan((V0 - nu) cos bp / (Omega (e1 + x cos bp))), nu from the rigid rotor's
+    momentum theory. The largest |alpha| (on a fine grid) and the length where |alpha| > 10 deg (its crossings by
+    root finding) by hand against blade_sim.operating.lift_range."""
+    import scipy.optimize
+
+    from blade_sim.model import build_model
+    from blade_sim.operating import lift_range, operating_point
+
+    text = HIGH_WIND.read_text().replace("shear_exponent = 0.15", "shear_exponent = 0.0")
+    text = text.replace("amplitude = 0.3", "amplitude = 0.0")
+    p = tmp_path / "axial.toml"
+    p.write_text(text)
+    sc = load_scenario(p)
+    model = build_model(sc.blade, sc.options, sc.turbine)
+    inputs, _ = operating_point(sc, model)
+    b, bp, Om, th = sc.blade, sc.precone, PAPER.Omega, sc.inputs.theta_GS
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        nu = model.rigid_rotor.point(sc.inputs.V0, th).nu
+    tw = lambda x: np.interp(x, b.r, b.twist)  # noqa: E731
+    UP = (sc.inputs.V0 - nu) * math.cos(bp)
+    alpha = lambda x: th + tw(x) + np.arctan(UP / (Om * (b.hub_offset + x * math.cos(bp))))  # noqa: E731
+    x = np.unique(np.concatenate([np.linspace(0, b.length, 20001), b.r]))
+    a = np.abs(alpha(x))
+    g = lambda s: abs(alpha(s)) - math.radians(10.0)  # noqa: E731
+    sgn = np.sign(a - math.radians(10.0))
+    crossings = [scipy.optimize.brentq(g, x[i], x[i + 1]) for i in np.nonzero(sgn[:-1] != sgn[1:])[0]]
+    edges = np.concatenate([[0.0], crossings, [b.length]])
+    beyond = sum(hi - lo for lo, hi in zip(edges[:-1], edges[1:]) if g(0.5 * (lo + hi)) > 0)
+    lr = lift_range(model, inputs)
+    assert lr.alpha_max_deg == pytest.approx(math.degrees(a.max()), abs=1e-3)
+    assert lr.span_fraction_beyond_linear == pytest.approx(beyond / b.length, abs=2.0 / 400)
+    assert 0.05 < beyond / b.length < 0.6 and len(crossings) >= 1
+    # the rigid rotor's own angle range (on its span quadrature) lies within it
+    pt = operating_point(sc, model)[1]
+    assert math.degrees(max(abs(pt.alpha_min), abs(pt.alpha_max))) <= lr.alpha_max_deg + 1e-9
