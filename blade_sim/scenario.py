@@ -25,7 +25,7 @@ _SCHEMA = {
     "": {"blade", "name", "description", "rotor", "model", "operating", "wind", "tower_shadow", "gusts",
          "simulation"},
     "rotor": {"speed_rpm", "precone_deg"},
-    "model": {"n_modes", "x_A_over_l", "x_A", "damping", "gravity", "aero", "linear", "n_aero"},
+    "model": {"n_modes", "x_A_over_l", "x_A", "damping", "gravity", "aero", "linear", "n_aero", "pitch_rate_terms"},
     "operating": {"V0_over_tip_speed", "V0", "theta_GS_deg", "inclination_deg", "induced"},
     "wind": {"shear_exponent", "shear_form", "hub_height"},
     "tower_shadow": {"amplitude", "half_width_deg"},
@@ -165,6 +165,7 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     aero = rd.flag(model, "model", "aero", True)
     linear = rd.flag(model, "model", "linear", False)
     n_aero = rd.integer(model, "model", "n_aero", 20, 4, 400)
+    pitch_rate_terms = rd.flag(model, "model", "pitch_rate_terms", False)
 
     op = rd.table("operating")
     v_key = rd.one_of(op, "operating", "V0_over_tip_speed", "V0")
@@ -228,7 +229,7 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
 
     options = ModelOptions(n_modes=n_modes, precone=blade.precone, x_A=x_A, hub_height=H, shear_form=shear_form,
                            shadow_amplitude=A, shadow_half_width=psi_w, gusts=tuple(gusts), damping=damping,
-                           gravity=gravity, aero=aero, n_aero=n_aero)
+                           gravity=gravity, aero=aero, n_aero=n_aero, pitch_rate_terms=pitch_rate_terms)
     inputs = Inputs(V0=V0, shear_exponent=alpha, inclination=incl, theta_GS=theta)
     return Scenario(name=name, source=source, text=text, blade=blade, turbine=turbine, options=options,
                     inputs=inputs, induced=induced, linear=linear, duration=duration, output_dt=output_dt,

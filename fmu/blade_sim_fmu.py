@@ -171,7 +171,7 @@ _VAL_INDEX = {n: i for i, n in enumerate(_INPUT_NAMES)}
 
 
 _SCENARIO_PARAMETERS = ("scenario", "precone_deg", "shadow_amplitude", "x_A_over_l", "n_modes", "max_substep_deg",
-                        "induced")
+                        "induced", "pitch_rate_terms")
 
 
 def fmu_scenario(params: dict, start: dict, resources: str | None = None):
@@ -194,7 +194,8 @@ def fmu_scenario(params: dict, start: dict, resources: str | None = None):
     data.setdefault("rotor", {})["precone_deg"] = float(params["precone_deg"])
     m = data.setdefault("model", {})
     m.pop("x_A", None)
-    m.update(n_modes=int(params["n_modes"]), x_A_over_l=float(params["x_A_over_l"]))
+    m.update(n_modes=int(params["n_modes"]), x_A_over_l=float(params["x_A_over_l"]),
+             pitch_rate_terms=bool(params["pitch_rate_terms"]))
     data.setdefault("tower_shadow", {})["amplitude"] = float(params["shadow_amplitude"])
     op = data.setdefault("operating", {})
     op.pop("V0_over_tip_speed", None)
@@ -252,6 +253,9 @@ class BladeSim(Fmi2Slave):
                                       **par))
         self.register_variable(String("recording", description="MCAP file this instance logs its samples to "
                                       "(blade_sim's Sink interface, viewers.mcap_sink); empty: no recording", **par))
+        self.register_variable(Boolean("pitch_rate_terms", description="quasi-steady pitch-rate and apparent-mass "
+                                       "aerodynamics beyond the paper (Theodorsen with C(k) = 1; damps torsion); "
+                                       "false: the paper's model (overrides the scenario)", **par))
         self.register_variable(Boolean("use_numba", description="compiled kernels (numba, if the host has it): "
                                        "compiled once per machine and blade-sim version into a cache (about "
                                        f"{_COMPILE_S} s), loaded from it later; false: the same kernels as plain "

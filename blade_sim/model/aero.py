@@ -19,6 +19,31 @@ dropped": S = S(U_T, U_P) + phi C0 and C = C(U_T, U_P) - phi S0 with the rigid-b
 the elastic state, the loads are then exact quadratic polynomials in it.
 
 The linear-lift range: the model has no stall; ``ALPHA_LINEAR`` is the bound past which callers warn.
+
+Beyond the paper (``ModelOptions.pitch_rate_terms``, default off): ``pitch_rate_loads``, the quasi-steady pitch-rate
+and noncirculatory (apparent-mass) loads of Theodorsen's theory (NACA Rep. 496, 1935) with C(k) = 1, the quasi-steady
+form (Greenberg's, NACA TN 1326, 1947, in a steady free stream). The elastic axis (EA) within the chord comes from
+the blade's data: chord 2b and x_A at each station, the aerodynamic centre (AC) at the quarter chord and x_A ahead of
+the EA, so the EA lies b/2 + x_A behind the leading edge and Theodorsen's a = x_A/b - 1/2 (EA aft of mid-chord by a
+b); the three-quarter-chord point is b (1/2 - a) = b - x_A behind the EA, the mid-chord b/2 - x_A. A nose-up pitch
+rate phi_dot (rad/s, about e_x) moves a point d behind the EA against the chord normal n = (-sin theta, cos theta)
+(in e_y, e_z): the air's velocity relative to it gains d phi_dot along n (S += d phi_dot), C is unchanged. With h_dd
+the section's acceleration along -n (Theodorsen's h downward: h_dd = v_dd sin(theta) - w_dd cos(theta)) and U the
+chordwise speed C0 of the rigid blade:
+    circulatory lift, the normal velocity taken at the three-quarter chord: S -> S + (b - x_A) phi_dot, i.e.
+        p_y += kL U_P0 (b - x_A) phi_dot,  p_z += -kL U_T0 (b - x_A) phi_dot,  q_x += kL x_A C0 (b - x_A) phi_dot;
+    noncirculatory normal force (along n, at mid-chord): N = pi rho b^2 (h_dd + C0 phi_dot - a b phi_dd),
+        p_y += -sin(theta) N, p_z += cos(theta) N;
+    noncirculatory moment about the EA (pitch damping and apparent inertia):
+        q_x += pi rho b^2 (a b h_dd - C0 (b - x_A) phi_dot - b^2 (1/8 + a^2) phi_dd).
+At theta = 0 in uniform flow (U_T0 = -U, U_P0 = 0, S = h_dot + U alpha) these are Theodorsen's quasi-steady L and
+M_EA with the model's lift slope a in the circulatory part (kL = rho a b; 2 pi rho b for a = 2 pi) and potential
+flow's pi rho b^2 in the noncirculatory one (tested against the closed form). Like phi, phi_dot and phi_dd enter
+linearly only, with the rigid blade's U_T0, U_P0, C0 as coefficients (the paper's ordering: products of the elastic
+twist with any DOF dropped); so do h_dd and the bending part of the rate of change of S (its terms other than the
+accelerations, e.g. Omega sin(bp) w_dot, are of order b/r against the circulatory loads of the same velocities and
+dropped, as is the rate of change of the rigid blade's S0 with the wind: the model has no unsteady wind
+aerodynamics). The pitch rate is the elastic twist rate only (``blade_sim.model.kinematics.pitch_rate``).
 """
 
 from __future__ import annotations
@@ -29,7 +54,7 @@ import numpy as np
 
 from .jit import kernel, plain
 
-__all__ = ["strip", "strip_loads", "angle_of_attack", "ALPHA_LINEAR"]
+__all__ = ["strip", "strip_loads", "pitch_rate_loads", "angle_of_attack", "ALPHA_LINEAR"]
 
 # NACA 230xx sections (Mod-0) stall near 14-16 deg at full-scale Reynolds numbers (Abbott & von Doenhoff,
 # "Theory of Wing Sections", 1959, app. IV); lift is close to linear below about 10 deg. We warn beyond 10 deg.
@@ -51,6 +76,26 @@ def strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl):
         - kD * f2 * (UT0 * UT0 + 2.0 * UT0 * dUT + nl * dUT * dUT)
     pz = -kL * (UT0 * S0 + UT0 * dS + dUT * S0 + nl * dUT * dS + ph * UT0 * C0)
     qx = kL * xA * (S0 * C0 + S0 * dC + dS * C0 + nl * dS * dC + ph * (C0 * C0 - S0 * S0))
+    return py, pz, qx
+
+
+@kernel
+def pitch_rate_loads(UT0, UP0, phd, wdd, vdd, phdd, s_th, c_th, kL, rho, b, xA):
+    """The quasi-steady pitch-rate and apparent-mass loads of the module docstring (beyond the paper), linear in
+    the pitch rate phd (rad/s), the section's accelerations wdd (along e_z), vdd (along e_y, m/s^2) and the twist
+    acceleration phdd (rad/s^2), with the rigid blade's U_T0, U_P0 (m/s); s_th, c_th: sin, cos of the total pitch;
+    kL = rho a b; rho the air density; b the semichord; xA the AC offset ahead of the elastic axis. Scalars or
+    numpy arrays. Returns p_y, p_z (N/m), q_x (N m/m) to add to ``strip``'s."""
+    C0 = -UT0 * c_th - UP0 * s_th  # chordwise speed of the rigid blade
+    d3 = b - xA  # the three-quarter chord behind the elastic axis
+    ab = xA - 0.5 * b  # Theodorsen's a b: the elastic axis behind mid-chord
+    mA = math.pi * rho * b * b  # apparent mass per length
+    hdd = vdd * s_th - wdd * c_th  # the section's acceleration along -n (Theodorsen's h_dd)
+    circ = kL * d3 * phd  # circulatory lift of the three-quarter-chord normal velocity, per unit speed
+    Nn = mA * (hdd + C0 * phd - ab * phdd)  # noncirculatory normal force along n
+    py = circ * UP0 - s_th * Nn
+    pz = -circ * UT0 + c_th * Nn
+    qx = xA * C0 * circ + mA * (ab * hdd - C0 * d3 * phd - (0.125 * b * b + ab * ab) * phdd)
     return py, pz, qx
 
 

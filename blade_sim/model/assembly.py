@@ -2,8 +2,9 @@
 
 Every structural term of ``blade_sim.model.kernel``'s list (S1-S3, I1-I2, G1, H1, D1, C1-C2) is an exact integral
 on the modal grid, precomputed here once; the aerodynamic terms are evaluated at the spanwise Gauss points of the
-blade's stations at every call, from the shapes and section data stored here. All arrays float64, normalized by
-M_b Omega^2 l^2 (forces) as the equations.
+blade's stations at every call, from the shapes and section data stored here, but for the pitch-rate model's
+apparent mass (A4), whose five coefficients in theta_GS are stored (``Mq``, from ``kernel.apparent_mass``). All
+arrays float64, normalized by M_b Omega^2 l^2 (forces) as the equations.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ class KernelData(NamedTuple):
     shadow_half_width: float  # psi_w, rad
     gravity: float          # g / (Omega^2 l), 0 without gravity
     aero: bool              # aerodynamic loads on
+    pitch_rate: bool        # the pitch-rate and apparent-mass aerodynamics (A3, A4; beyond the paper)
     M_b: float              # blade mass, kg
     hub_offset: float       # e1, m
     root_EI_flap: float     # root section: EI3, EI2, GJ (N m^2), built-in twist (rad), x_II (m)
@@ -45,6 +47,8 @@ class KernelData(NamedTuple):
     root_x_II: float
     root_tension: float     # centrifugal tension at the root, N
     Minv: np.ndarray        # (3N,) inverse modal masses
+    Mq: np.ndarray          # (5,3N,3N) mass matrix M_bar + M_a(theta_GS) = Mq[0] + cos Mq[1] + sin Mq[2] + cos 2 Mq[3]
+    #                         + sin 2 Mq[4] (of theta_GS); M_a (A4) zero without the pitch-rate model
     K0: np.ndarray          # (3N,3N) stiffness at theta_GS = 0 (S1 + S2 + S3 at zero pitch)
     Kc: np.ndarray          # (3N,3N) parts of S2 + S3 multiplying cos 2theta_GS - 1
     Ks: np.ndarray          # (3N,3N) ... and sin 2theta_GS
@@ -200,8 +204,10 @@ def assemble(blade, options, turbine, modes, precone: float, hub_height: float) 
         return np.interp(s, blade.r, blade.mass)
 
     T0 = centrifugal_tension(blade, Om, beta, np.zeros(1))[0]
+    Mq = np.zeros((5, n3, n3))
+    Mq[0] = np.diag(Mdiag)
     arrays = dict(
-        Minv=1.0 / Mdiag, K0=K0, Kc=Kc2, Ks=Ks2, Fc=Fc, Fs=Fs, F0=F0, G=Gm, Fay=Fay, Faz=Faz, KT=KT, Ccor=C,
+        Minv=1.0 / Mdiag, Mq=Mq, K0=K0, Kc=Kc2, Ks=Ks2, Fc=Fc, Fs=Fs, F0=F0, G=Gm, Fay=Fay, Faz=Faz, KT=KT, Ccor=C,
         xa=xa, wa=wa, ra=blade.hub_offset + xa * cb, ba=0.5 * pa["chord"], tw=pa["twist"], stw=np.sin(pa["twist"]),
         ctw=np.cos(pa["twist"]), xA=pa["x_A"], eta=ev("flap", 0), deta=ev("flap", 1), gam=ev("lag", 0),
         dgam=ev("lag", 1), phs=ev("torsion", 0), gust=gust, ma=pa["mass"], kma=pa["k_m"] ** 2,
@@ -209,15 +215,37 @@ def assemble(blade, options, turbine, modes, precone: float, hub_height: float) 
         Wm1=_span_integral_from(blade, xa, lambda s: mass(s) * s),
         d2eta0=modes.evaluate("flap", [0.0], 2)[sl, 0] / l**2, d2gam0=modes.evaluate("lag", [0.0], 2)[sl, 0] / l**2,
         dphs0=modes.evaluate("torsion", [0.0], 1)[sl, 0] / l)
-    return KernelData(
+    kd = KernelData(
         n_modes=N, length=float(l), Omega=float(Om), precone=float(beta), rho=float(turbine.rho),
         lift_slope=float(turbine.lift_slope), Cd0=float(turbine.Cd0), force_scale=float(D),
         hub_height=float(hub_height), taylor=options.shear_form == "taylor",
         shadow_amplitude=float(options.shadow_amplitude), shadow_half_width=float(options.shadow_half_width),
-        gravity=float(turbine.g / (Om**2 * l)) if options.gravity else 0.0, aero=bool(options.aero), M_b=float(Mb),
+        gravity=float(turbine.g / (Om**2 * l)) if options.gravity else 0.0, aero=bool(options.aero),
+        pitch_rate=bool(options.pitch_rate_terms and options.aero), M_b=float(Mb),
         hub_offset=float(blade.hub_offset), root_EI_flap=float(blade.EI_flap[0]), root_EI_lag=float(blade.EI_lag[0]),
         root_GJ=float(blade.GJ[0]), root_twist=float(blade.twist[0]), root_x_II=float(blade.x_II[0]),
         root_tension=float(T0), **{k: np.ascontiguousarray(v, dtype=float) for k, v in arrays.items()})
+    if kd.pitch_rate:
+        kd = kd._replace(Mq=_apparent_mass_coefficients(kd))
+    return kd
+
+
+def _apparent_mass_coefficients(kd: KernelData) -> np.ndarray:
+    """Mq of the kernel data: M_bar + M_a(theta_GS) as the five coefficients of its trigonometric polynomial of
+    degree 2 in theta_GS (``kernel.apparent_mass``: the section loads are linear in sin, cos of theta_GS + theta0,
+    their projections on the bending DOFs quadratic), from M_a at five equally spaced pitches (exact: the
+    discrete Fourier transform of a degree-2 polynomial on five points has no aliasing)."""
+    from .jit import plain
+    from .kernel import apparent_mass
+
+    am = plain(apparent_mass)
+    t = 2.0 * math.pi * np.arange(5) / 5.0
+    Ms = np.array([am(float(tk), kd) for tk in t])
+    out = np.empty_like(kd.Mq)
+    out[0] = kd.Mq[0] + Ms.mean(axis=0)
+    for i, f in enumerate((np.cos(t), np.sin(t), np.cos(2 * t), np.sin(2 * t))):
+        out[i + 1] = 0.4 * np.einsum("k,kij->ij", f, Ms)
+    return np.ascontiguousarray(out)
 
 
 def _span_integral_from(blade, x: np.ndarray, f) -> np.ndarray:

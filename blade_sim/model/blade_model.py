@@ -36,6 +36,8 @@ class ModelOptions:
     l / (l/H) of the turbine constants). shear_form: "taylor" (the paper's) or "exact". shadow_amplitude A and
     shadow_half_width psi_w of the tower shadow. gusts: harmonic gusts. damping: viscous structural damping ratio
     per DOF (flap, lag, torsion). gravity, aero: switch those loads. n_aero: spanwise aerodynamic quadrature points.
+    pitch_rate_terms: the quasi-steady pitch-rate and apparent-mass aerodynamics beyond the paper
+    (``blade_sim.model.aero.pitch_rate_loads``; A3, A4 of ``blade_sim.model.kernel``); False: the paper's model.
     """
 
     n_modes: int = 1
@@ -50,6 +52,7 @@ class ModelOptions:
     gravity: bool = True
     aero: bool = True
     n_aero: int = 20
+    pitch_rate_terms: bool = False
 
 
 input_values = attrgetter(*INPUT_NAMES)  # the values of an Inputs in the kernel's order, as a tuple

@@ -38,13 +38,27 @@ Aerodynamic (Eqs. 15-21), by spanwise Gauss quadrature of ``blade_sim.model.aero
       order in the loads and dropped.
   A2  lift, drag in the lag force with the rigid rotor's f2, and the x_A moment, quadratic in the elastic state, phi
       linear only (``blade_sim.model.aero``).
+Aerodynamic beyond the paper, only with ``ModelOptions.pitch_rate_terms`` (KernelData.pitch_rate; off by default,
+and then every number is the paper model's, bit for bit), ``blade_sim.model.aero.pitch_rate_loads``:
+  A3  the quasi-steady pitch-rate loads, linear in the elastic twist rate phi_dot = Omega sum f_i' phi_i(x)
+      (``kinematics.pitch_rate``) with the rigid blade's U_T0, U_P0, C0: the three-quarter-chord normal velocity in
+      the circulatory lift and its x_A moment, the noncirculatory normal force pi rho b^2 C0 phi_dot and the
+      pitch-damping moment -pi rho b^2 C0 (b - x_A) phi_dot (Theodorsen with C(k) = 1), by the same quadrature;
+  A4  the apparent mass: the noncirculatory loads of the accelerations (h_dd, phi_dd) as a mass matrix, so that
+      (M_bar + M_a(theta_GS)) x'' = F; M_a is symmetric, constant in psi and the state, of degree 2 in sin, cos of
+      theta_GS (``apparent_mass``, its coefficients precomputed; ``mass_matrix``). The rhs then solves with the
+      full mass matrix instead of the diagonal M_bar (``_rate_full``); so do rhs_jac and ``stiff_part``.
 Dropped (order eps^3 or the paper's assumptions): nonlinear structural (Mil'-type) terms, products of phi with any
 DOF, the cubic tension terms (u in the centrifugal tension, w sin bp), rotary inertia in bending (k_m^2/l^2 ~ eps^2
-times bending), drag in the flap force, aerodynamic axial forces, unsteady and apparent-mass aerodynamics, the
-tension-centre offset x_II (Eqs. 2, 3, 5; it enters only the moment-curvature root moments of the outputs).
+times bending), drag in the flap force, aerodynamic axial forces, unsteady (C(k) < 1, dynamic inflow) aerodynamics
+and, in the paper's model, the pitch-rate and apparent-mass terms (A3, A4); in A3-A4 the blade frame's spin Omega
+sin(bp) about e_x, the rotation of the section by bending and the non-acceleration parts of the rate of change of
+the normal velocity (``blade_sim.model.aero``); the tension-centre offset x_II (Eqs. 2, 3, 5; it enters only the
+moment-curvature root moments of the outputs).
 
-Every term is at most quadratic in q, so F is an exact quadratic polynomial: Z = F(0), L q = (F(q) - F(-q))/2 and
-the Jacobian of N follows from F by exact central differences (``rhs_jac``).
+Every term of F is at most quadratic in q and the mass matrix does not depend on q, so q' is an exact quadratic
+polynomial: Z = q'(0), L q = (q'(q) - q'(-q))/2 and the Jacobian of N follows by exact central differences
+(``rhs_jac``); A3 is linear in q (its Jacobian is its load at the unit states).
 """
 
 from __future__ import annotations
@@ -53,13 +67,14 @@ import math
 
 import numpy as np
 
-from .aero import strip
+from .aero import pitch_rate_loads, strip
 from .inflow import air_velocity, wind_at
 from .jit import kernel, span, total
-from .kinematics import elastic_velocity, field_acceleration, section_motion
+from .kinematics import elastic_velocity, field_acceleration, pitch_rate, section_motion
 from .signals import Input
 
-__all__ = ["rhs", "rhs_jac", "stiff_part", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup"]
+__all__ = ["rhs", "rhs_jac", "stiff_part", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup",
+           "apparent_mass", "mass_matrix"]
 
 
 @kernel
@@ -146,6 +161,12 @@ def aero_forces(psi, q, u, nl, kd):
     for p in span(kd.xa.shape[0]):
         a = section_aero(section_motion(q, p, kd), p, kd, setup)
         py, pz, qx = strip(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], nl)
+        if kd.pitch_rate:  # A3: the pitch-rate loads (their accelerations are in the mass matrix, A4)
+            ry, rz, rx = pitch_rate_loads(a[0], a[1], pitch_rate(q, p, kd), 0.0, 0.0, 0.0, a[5], a[6], a[7], kd.rho,
+                                          kd.ba[p], a[9])
+            py = py + ry
+            pz = pz + rz
+            qx = qx + rx
         _project(F, 0, py, pz, qx, p, kd)
     return F[:, 0]
 
@@ -164,7 +185,14 @@ def aero_jacobian(psi, q, u, nl, kd, J):
     for p in range(kd.xa.shape[0]):
         UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, _, Vx = section_aero(section_motion(q, p, kd), p, kd, setup)
         py, pz, qx = strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
-        _project(F, 0, py, pz, qx, p, kd)
+        gR1, gR2, gR3 = 0.0, 0.0, 0.0
+        if kd.pitch_rate:  # A3 as in aero_forces, and its loads at a unit rate (linear and homogeneous in it)
+            ry, rz, rx = pitch_rate_loads(UT0, UP0, pitch_rate(q, p, kd), 0.0, 0.0, 0.0, s_th, c_th, kL, kd.rho,
+                                          kd.ba[p], xA)
+            gR1, gR2, gR3 = pitch_rate_loads(UT0, UP0, 1.0, 0.0, 0.0, 0.0, s_th, c_th, kL, kd.rho, kd.ba[p], xA)
+            _project(F, 0, py + ry, pz + rz, qx + rx, p, kd)
+        else:
+            _project(F, 0, py, pz, qx, p, kd)
         a1, a2, a3 = strip(UT0, UP0, dUT + 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
         if nl != 0.0:
             b1, b2, b3 = strip(UT0, UP0, dUT - 1.0, dUP, ph, s_th, c_th, kL, kD, xA, nl)
@@ -183,6 +211,10 @@ def aero_jacobian(psi, q, u, nl, kd, J):
             e[k] = 1.0
             w, dw, wdot, v, dv, vdot, cF = section_motion(e, p, kd)
             cT, cP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, setup[5])
+            if kd.pitch_rate:
+                cR = pitch_rate(e, p, kd)
+                if cR != 0.0:
+                    _project(J, k, gR1 * cR, gR2 * cR, gR3 * cR, p, kd)
             e[k] = 0.0
             if cT != 0.0 or cP != 0.0 or cF != 0.0:
                 _project(J, k, gT1 * cT + gP1 * cP + gF1 * cF, gT2 * cT + gP2 * cP + gF2 * cF,
@@ -197,13 +229,111 @@ def _pitch(u):
 
 
 @kernel
+def apparent_mass(theta_GS, kd):
+    """The apparent-mass matrix (3N, 3N) of A4 at the collective pitch theta_GS: minus the generalized forces of
+    the acceleration terms of ``pitch_rate_loads`` at a unit acceleration x''_k = 1 of each DOF (column k), by the
+    aerodynamic quadrature. The accelerations of x''_k = 1 are Omega times the velocities of x'_k = 1 (d/dt =
+    Omega d/dpsi), so ``section_motion`` and ``pitch_rate`` of the unit rate state give them. Symmetric and
+    positive semidefinite (Theodorsen's noncirculatory inertia); a trigonometric polynomial of degree 2 in
+    theta_GS (``blade_sim.model.assembly`` stores its five coefficients)."""
+    n3 = 3 * kd.n_modes
+    M = np.zeros((n3, n3))
+    e = np.zeros(2 * n3)
+    sth = math.sin(theta_GS)
+    cth = math.cos(theta_GS)
+    Om = kd.Omega
+    for p in range(kd.xa.shape[0]):
+        s_th = sth * kd.ctw[p] + cth * kd.stw[p]  # as section_aero
+        c_th = cth * kd.ctw[p] - sth * kd.stw[p]
+        for k in range(n3):
+            e[n3 + k] = 1.0
+            w, dw, wdot, v, dv, vdot, ph = section_motion(e, p, kd)
+            phd = pitch_rate(e, p, kd)
+            e[n3 + k] = 0.0
+            py, pz, qx = pitch_rate_loads(0.0, 0.0, 0.0, Om * wdot, Om * vdot, Om * phd, s_th, c_th, 0.0, kd.rho,
+                                          kd.ba[p], kd.xA[p])
+            _project(M, k, -py, -pz, -qx, p, kd)
+    return M
+
+
+@kernel
+def mass_matrix(u, kd):
+    """The mass matrix (3N, 3N) of the pitch-rate model at the inputs u: M_bar + M_a(theta_GS) (A4) from the
+    stored coefficients, M_a0 + cos M_c1 + sin M_s1 + cos 2 M_c2 + sin 2 M_s2 of theta_GS (M_bar in M_a0)."""
+    th = u[Input.theta_GS]
+    c1 = math.cos(th)
+    s1 = math.sin(th)
+    c2 = math.cos(2.0 * th)
+    s2 = math.sin(2.0 * th)
+    Mq = kd.Mq
+    n3 = Mq.shape[1]
+    M = np.empty((n3, n3))
+    for i in range(n3):
+        for j in range(n3):
+            M[i, j] = Mq[0, i, j] + c1 * Mq[1, i, j] + s1 * Mq[2, i, j] + c2 * Mq[3, i, j] + s2 * Mq[4, i, j]
+    return M
+
+
+@kernel
+def _inverse(M):
+    """The inverse of the small mass matrix M (Gauss-Jordan with partial pivoting)."""
+    n = M.shape[0]
+    A = M.copy()
+    B = np.eye(n)
+    for c in range(n):
+        r = c
+        for i in range(c + 1, n):
+            if abs(A[i, c]) > abs(A[r, c]):
+                r = i
+        if r != c:
+            for j in range(n):
+                t = A[c, j]
+                A[c, j] = A[r, j]
+                A[r, j] = t
+                t = B[c, j]
+                B[c, j] = B[r, j]
+                B[r, j] = t
+        d = 1.0 / A[c, c]
+        for j in range(n):
+            A[c, j] *= d
+            B[c, j] *= d
+        for i in range(n):
+            if i != c and A[i, c] != 0.0:
+                f = A[i, c]
+                for j in range(n):
+                    A[i, j] -= f * A[c, j]
+                    B[i, j] -= f * B[c, j]
+    return B
+
+
+@kernel
+def _mass_inverse(u, kd):
+    """M^-1 (3N, 3N) of the pitch-rate model at the inputs u."""
+    return _inverse(mass_matrix(u, kd))
+
+
+@kernel
 def _rate(q, F, Minv):
-    """q' = [x', M^-1 F] of the state q = [x, x'] and the generalized forces F."""
+    """q' = [x', M^-1 F] of the state q = [x, x'] and the generalized forces F (M diagonal: Minv its inverse)."""
     n3 = F.shape[0]
     out = np.empty(2 * n3)
     for i in range(n3):
         out[i] = q[n3 + i]
         out[n3 + i] = Minv[i] * F[i]
+    return out
+
+
+@kernel
+def _rate_full(q, F, Mi):
+    """``_rate`` with the full inverse mass matrix Mi (3N, 3N) (the pitch-rate model, A4)."""
+    n3 = F.shape[0]
+    out = np.empty(2 * n3)
+    for i in range(n3):
+        out[i] = q[n3 + i]
+        acc = 0.0
+        for j in range(n3):
+            acc += Mi[i, j] * F[j]
+        out[n3 + i] = acc
     return out
 
 
@@ -217,6 +347,8 @@ def rhs(psi, q, u, nl, kd):
     F = structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
     if kd.aero:
         F = F + aero_forces(psi, q, u, nl, kd)
+    if kd.pitch_rate:
+        return _rate_full(q, F, _mass_inverse(u, kd))
     return _rate(q, F, kd.Minv)
 
 
@@ -233,6 +365,10 @@ def rhs_jac(psi, q, u, nl, kd, J):
     structural_jacobian(q[:n3], q[n3:], c2t, s2t, ax, nl, kd, Ja)
     if kd.aero:
         F = F + aero_jacobian(psi, q, u, nl, kd, Ja)
+    if kd.pitch_rate:
+        Mi = _mass_inverse(u, kd)
+        _rate_jacobian_full(Ja, Mi, J)
+        return _rate_full(q, F, Mi)
     _rate_jacobian(Ja, kd.Minv, J)
     return _rate(q, F, kd.Minv)
 
@@ -248,14 +384,31 @@ def _rate_jacobian(Ja, Minv, J):
 
 
 @kernel
+def _rate_jacobian_full(Ja, Mi, J):
+    """``_rate_jacobian`` with the full inverse mass matrix Mi (3N, 3N) (the pitch-rate model, A4)."""
+    n3, n = Ja.shape
+    for i in range(n3):
+        for k in range(n):
+            J[i, k] = 1.0 if k == n3 + i else 0.0
+            acc = 0.0
+            for j in range(n3):
+                acc += Mi[i, j] * Ja[j, k]
+            J[n3 + i, k] = acc
+
+
+@kernel
 def stiff_part(u, kd, J):
     """The constant-coefficient structural part of L at the inputs u into J (6N, 6N): [[0, I], -M^-1 [K, G]] with
     the stiffness and damping of S1-S3, I1 and D1 at the collective pitch, without the periodic tension of G1/H1
-    and without aerodynamics. It holds the stiff frequencies (torsion at 29.6/rev): the part that the exponential
-    integrator (``blade_sim.integrators``) takes exactly; the rest of q' is rhs - stiff_part q."""
+    and without aerodynamics (but for the pitch-rate model's apparent mass: M is the mass matrix of ``rhs``, M_bar
+    or M_bar + M_a(theta_GS) of A4). It holds the stiff frequencies (torsion at 29.6/rev): the part that the
+    exponential integrator (``blade_sim.integrators``) takes exactly; the rest of q' is rhs - stiff_part q."""
     n3 = kd.Minv.shape[0]
     c2t, s2t = _pitch(u)
     z = np.zeros(n3)
     Ja = np.zeros((n3, 2 * n3))
     structural_jacobian(z, z, c2t, s2t, 0.0, 0.0, kd, Ja)
-    _rate_jacobian(Ja, kd.Minv, J)
+    if kd.pitch_rate:
+        _rate_jacobian_full(Ja, _mass_inverse(u, kd), J)
+    else:
+        _rate_jacobian(Ja, kd.Minv, J)

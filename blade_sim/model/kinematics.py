@@ -15,7 +15,7 @@ from .frames import ground_to_blade
 from .jit import kernel
 from .signals import Input
 
-__all__ = ["section_motion", "section_rates", "elastic_velocity", "field_acceleration"]
+__all__ = ["section_motion", "section_rates", "pitch_rate", "elastic_velocity", "field_acceleration"]
 
 
 @kernel
@@ -67,6 +67,21 @@ def section_rates(q, qd, p, kd):
     Om = kd.Omega
     OOl = Om * Om * l
     return (Om * l) * dwdot, (-Om * l) * dvdot, OOl * wdd, -OOl * vdd, (Om * Om) * phdd
+
+
+@kernel
+def pitch_rate(q, p, kd):
+    """The section's pitch rate (rad/s) at aerodynamic point p of the state q for the pitch-rate aerodynamics
+    (``blade_sim.model.aero.pitch_rate_loads``): the elastic twist rate phi_dot = Omega sum f_i' phi_i(x) only. The
+    blade frame's own spin Omega sin(bp) about e_x (a constant rate: a forcing of order b/r of the lift, no
+    stiffness or damping) and the rotation of the section by the bending (w' v_dot', ..., second order) are
+    dropped."""
+    N = kd.n_modes
+    k = 5 * N
+    phd = 0.0
+    for j in range(N):
+        phd += q[k + j] * kd.phs[j, p]
+    return kd.Omega * phd
 
 
 @kernel

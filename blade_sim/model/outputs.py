@@ -1,9 +1,10 @@
 """Outputs of a blade state: tip deflections, root loads by force summation and by moment-curvature, power.
 
 Force summation integrates the blade's distributed loads (the terms the equations of motion keep: inertial with the
-accelerations of the state, gravity, hub motion, aerodynamic; plus the centrifugal axial load of the flap
-deflection under precone, -m Omega^2 w sin(bp) cos(bp), which the equations drop from the tension as third order
-but which is a first-order part of the hub force) over the span:
+accelerations of the state, gravity, hub motion, aerodynamic, with the pitch-rate model's A3 and apparent mass A4
+when it is on; plus the centrifugal axial load of the flap deflection under precone, -m Omega^2 w sin(bp) cos(bp),
+which the equations drop from the tension as third order but which is a first-order part of the hub force) over
+the span:
 
     F = int p dx (the force the blade puts on the hub, blade frame e_x, e_y, e_z)
     M_out = int (x p_z - w p_x) dx      out-of-plane root bending moment (= EI w''(0) for the exact solution)
@@ -25,11 +26,11 @@ import math
 
 import numpy as np
 
-from .aero import strip
+from .aero import pitch_rate_loads, strip
 from .frames import blade_to_ground
 from .jit import kernel, span, total
 from .kernel import section_aero, section_loads_setup
-from .kinematics import field_acceleration, section_motion, section_rates
+from .kinematics import field_acceleration, pitch_rate, section_motion, section_rates
 from .signals import OUTPUTS, Input, Output
 
 _N_OUT = len(OUTPUTS)
@@ -82,6 +83,12 @@ def outputs(psi, q, qd, u, nl, kd):
         if kd.aero:  # the section loads of the equations of motion (A1-A2)
             UT0, UP0, dUT, dUP, ph_, s_th, c_th, kL, kD, xA, _, _ = section_aero(motion, p, kd, setup)
             pya, pza, qxa = strip(UT0, UP0, dUT, dUP, ph_, s_th, c_th, kL, kD, xA, nl)
+            if kd.pitch_rate:  # A3 and the apparent mass A4 with the accelerations of the state
+                ry, rz, rx = pitch_rate_loads(UT0, UP0, pitch_rate(q, p, kd), wdd, vdd, phdd, s_th, c_th, kL,
+                                              kd.rho, kd.ba[p], xA)
+                pya = pya + ry
+                pza = pza + rz
+                qxa = qxa + rx
             py = py + pya
             pz = pz + pza
             qx = qx + qxa
