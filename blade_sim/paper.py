@@ -29,7 +29,7 @@ SHADOWS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 def _scenario_text(V_bar=0.10, precone=7.0, x_A_over_l=0.001, shadow=0.0, theta=0.0, n_modes=1, blade="builtin:mod0",
-                   initial="periodic"):
+                   initial="periodic", pitch_rate=False):
     return f"""name = "paper"
 blade = "{blade}"
 [rotor]
@@ -38,7 +38,7 @@ precone_deg = {precone}
 [model]
 n_modes = {n_modes}
 x_A_over_l = {x_A_over_l}
-[operating]
+{"pitch_rate_terms = true" + chr(10) if pitch_rate else ""}[operating]
 V0_over_tip_speed = {V_bar}
 theta_GS_deg = {theta}
 [tower_shadow]
@@ -107,7 +107,7 @@ def _response(kw: dict, trimmed: bool = False) -> dict:
 
 def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progress: bool = True) -> Path:
     """Compute everything and write the figures, tables and report.md into out_dir. Returns the report path."""
-    from . import plotting
+    from . import paper_zeta, plotting
     from .blade import BUILTIN_BLADES, load_blade
     from .trim import trim_curve
 
@@ -140,6 +140,7 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
             jobs[("shadow", A, vb)] = (dict(V_bar=vb, shadow=A), False)
     for n in (1, 2, 3, 4):
         jobs[("modes", n)] = (dict(V_bar=0.10, n_modes=n, shadow=0.3), False)
+    jobs.update(paper_zeta.pitch_rate_jobs(V, PRECONES))  # Figs. 6-7 with the pitch-rate terms (paper_zeta)
     results = {}
     n_workers = workers or os.cpu_count() or 1
     with cf.ProcessPoolExecutor(max_workers=n_workers) as ex:
@@ -210,8 +211,9 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     # sensitivity to the reconstructed data (linear lag zeta and cyclic moment at the Fig. 8 case, and the trend
     # of lag zeta between V0_bar = 0.10 and 0.30 untrimmed)
     sens = _sensitivity(mod0, out, n_workers)
+    zeta_section = paper_zeta.section(out, V, PRECONES, results, sw, quick)  # the "zeta near -1" explained
     elapsed = time.perf_counter() - t0
-    report = _report(out, V, tc, tc0, results, sw, resp, cyc_rows, sens, xa, elapsed, quick)
+    report = _report(out, V, tc, tc0, results, sw, resp, cyc_rows, sens, xa, elapsed, quick, zeta_section)
     return report
 
 
@@ -258,7 +260,7 @@ def _blade_toml(b) -> str:
             f"k_m = {f(b.k_m)}\nchord = {f(b.chord)}\ntwist_deg = {f(np.degrees(b.twist))}\n")
 
 
-def _report(out, V, tc, tc0, results, sw, resp, cyc, sens, xa, elapsed, quick) -> Path:
+def _report(out, V, tc, tc0, results, sw, resp, cyc, sens, xa, elapsed, quick, zeta_section=()) -> Path:
     def z(key, label, kind="linear"):
         """zeta of a tracked mode at one case of a sweep (key as in the jobs)."""
         if key[0] == "fig5":
@@ -299,8 +301,8 @@ def _report(out, V, tc, tc0, results, sw, resp, cyc, sens, xa, elapsed, quick) -
       "unstable, for x_A > 0). The gap is the model as written: quasi-steady strip theory without pitch-rate "
       "terms gives no aerodynamic damping in torsion (only the coupling of the lift at the offset aerodynamic centre "
       "with flap), and the flap damping scales with the Lock number, i.e. with the chord, which we had to "
-      "reconstruct from the 133 kW design point (rho a c R^4 / I_b of about 9 here; zeta_flap ~ -1 would need about "
-      "twice that). We did not tune it away.\n")
+      "reconstruct from the 133 kW design point. We did not tune it away; the section 'The paper's zeta close to "
+      "minus one' below explains both numbers.\n")
     # figs 6, 7
     for fig, label in (("fig6", "untrimmed (theta_GS = 0)"), ("fig7", "trimmed (133 kW)")):
         w(f"## {'Fig. 6' if fig == 'fig6' else 'Fig. 7'}: lag stability, {label}\n")
@@ -375,6 +377,7 @@ def _report(out, V, tc, tc0, results, sw, resp, cyc, sens, xa, elapsed, quick) -
       "|---|---|---|---|---|\n")
     for name, t in sens.items():
         w(f"| {name} | {t['lag_0.10']:.5f} | {t['lag_0.30']:.5f} | {t['lagN_0.30']:.5f} | {t['dMy_fs_0.10']:.5f} |\n")
+    L.extend(zeta_section)
     # conclusions
     w("\n## The paper's five conclusions\n")
     all_lag = np.concatenate([sw[(f, b)].zeta("lag 1") for f in ("fig6", "fig7") for b in PRECONES])

@@ -1,10 +1,13 @@
-"""blade-sim paper: the command's smoke test, in a fresh process (--quick: every other wind speed)."""
+"""blade-sim paper: the command's smoke test, in a fresh process (--quick: every other wind speed), and the numbers
+of its "zeta near -1" section (blade_sim.paper_zeta) against independent expectations."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 
@@ -21,3 +24,88 @@ def test_cli_paper_quick_writes_the_figures_tables_and_report(tmp_path):
         assert f"({fig}.png)" in report, fig
     for table in ("fig4_trim", "fig5_xA", "fig8_shadow_response", "fig9_10_cyclic_moments"):
         assert len((out / f"{table}.csv").read_text().splitlines()) > 2, table
+    zeta = {"zeta_flap_chord": 5, "zeta_torsion_rk4": 7, "zeta_torsion_pitch_rate": 4, "fig6_lag_pitch_rate": 4,
+            "fig7_lag_pitch_rate": 4}
+    for name, n in zeta.items():  # the "zeta near -1" section (blade_sim.paper_zeta): its tables and figures
+        assert len((out / f"{name}.csv").read_text().splitlines()) == n + 1, name
+        assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG", name
+        assert f"({name}.png)" in report, name
+    assert "## The paper's 'zeta close to minus one' for flap and torsion" in report
+    # the paper's figures stay in the paper's model: the pitch-rate lag tables are other numbers
+    assert (out / "fig6_lag.csv").read_text() != (out / "fig6_lag_pitch_rate.csv").read_text()
+    tors = np.loadtxt(out / "zeta_torsion_pitch_rate.csv", delimiter=",", skiprows=1)[:, 1:]
+    assert np.all(tors[np.isfinite(tors)] < 0)  # torsion damped at every point of the sweeps
+
+
+def test_paper_scenarios_are_the_papers_model_unless_asked():
+    """Every paper figure's scenario has no pitch-rate key (the text as before, the option False); (c)'s has it."""
+    import tomllib
+
+    from blade_sim.paper import _scenario_text
+    from blade_sim.paper_zeta import _scenario
+
+    assert "pitch_rate" not in _scenario_text() and "pitch_rate" not in _scenario_text(V_bar=0.4, precone=0.0)
+    assert "x_A_over_l = 0.001\n[operating]" in _scenario_text()
+    assert tomllib.loads(_scenario_text(pitch_rate=True))["model"]["pitch_rate_terms"] is True
+    assert _scenario().options.pitch_rate_terms is False
+    assert _scenario(pitch_rate=True).options.pitch_rate_terms is True
+
+
+def test_rk4_torsion_zeta_against_the_rk4_stability_polynomial():
+    """(b): the RK4 transition matrix with n steps a revolution shifts the torsion zeta by
+    n ln|1 - x^2/2 + x^4/24 + i (x - x^3/6)| / (2 pi), x = omega 2 pi / n (the classical RK4 stability polynomial
+    on the imaginary axis), omega the rotating torsion frequency of the modes (29.6/rev); flap and lag (2.9, 4.4/rev)
+    hardly move."""
+    from blade_sim.modes import solve_modes
+    from blade_sim.paper_zeta import RK4_STEPS, _scenario, rk4_study
+
+    sc = _scenario()
+    omega = solve_modes(sc.blade, sc.turbine.Omega, 1, precone=sc.precone, tol=1e-7).per_rev("torsion")[0]
+    assert omega == pytest.approx(29.61, abs=0.05)
+    rows, ref = rk4_study()
+    assert tuple(rows[:, 0]) == RK4_STEPS
+    assert abs(ref["torsion 1"][0]) < 0.01 and ref["step_error"] < 1e-6  # the converged torsion: about 0
+    for n, z_rk4, z_ref, _, _, dflap, dlag in rows:
+        x = omega * 2 * math.pi / n
+        expected = n * math.log(abs(complex(1 - x**2 / 2 + x**4 / 24, x - x**3 / 6))) / (2 * math.pi)
+        assert z_rk4 - z_ref == pytest.approx(expected, rel=0.02, abs=2e-4), n
+        assert abs(dflap) < 1e-4 and abs(dlag) < 1e-4, n
+    by_n = dict(zip(rows[:, 0].astype(int), rows[:, 1]))
+    assert by_n[128] == pytest.approx(-1.0, abs=0.1) and by_n[96] < -3.0 and abs(by_n[360]) < 0.01
+
+
+def test_flap_zeta_against_the_chord_scales_with_the_lock_number():
+    """(a): each chord scale trimmed to 133 kW at V0/(Omega R) = 0.10; the flap zeta grows with the chord as the
+    Lock number gamma = rho a c(0.75 R) R^4 / I_b does (a rigid hinged blade: zeta = -gamma/16), the lift
+    coefficient and the pitch at trim fall."""
+    from blade_sim.paper_zeta import CHORD_SCALES, _scenario, chord_study
+
+    rows = chord_study()
+    assert tuple(rows[:, 0]) == CHORD_SCALES
+    np.testing.assert_allclose(rows[:, 6], 133.0, rtol=1e-5)  # the design shaft power at each
+    sc = _scenario()
+    b, t = sc.blade, sc.turbine
+    R = b.hub_offset + b.length * math.cos(sc.precone)
+    x = np.linspace(0, b.length, 5001)
+    Ib = np.trapezoid(np.interp(x, b.r, b.mass) * (b.hub_offset + x * math.cos(sc.precone)) ** 2, x)
+    c75 = np.interp((0.75 * R - b.hub_offset) / math.cos(sc.precone), b.r, b.chord)
+    lock = t.rho * t.lift_slope * c75 * R**4 / Ib
+    np.testing.assert_allclose(rows[:, 1], lock * np.array(CHORD_SCALES), rtol=1e-3)
+    flap = rows[:, 7]
+    np.testing.assert_allclose(flap, -rows[:, 1] / 16, rtol=0.08)  # the rigid-blade estimate
+    np.testing.assert_allclose(flap / flap[0], CHORD_SCALES, rtol=0.03)  # proportional to the chord
+    assert flap[0] == pytest.approx(-0.50, abs=0.02) and flap[-1] < -0.95
+    assert np.all(np.diff(rows[:, 5]) < 0) and np.all(np.diff(rows[:, 3]) < 0)  # C_L and theta_GS fall
+    np.testing.assert_allclose(rows[:, 8], flap, atol=1e-3)  # linearized as linear
+
+
+@pytest.mark.parametrize("V_bar, trimmed", [(0.10, False), (0.40, True)])
+def test_torsion_is_damped_with_the_pitch_rate_terms(V_bar, trimmed):
+    """(c) at the ends of the paper's sweep: torsion zeta negative with the pitch-rate terms, about +0.001 in the
+    paper's model (set by x_A alone)."""
+    from blade_sim.paper import _point
+
+    pr = _point(dict(V_bar=V_bar, pitch_rate=True), trimmed)
+    paper = _point(dict(V_bar=V_bar), trimmed)
+    assert pr["zeta_linear"]["torsion 1"] < -0.05 and pr["zeta_linearized"]["torsion 1"] < -0.05
+    assert 0 < paper["zeta_linear"]["torsion 1"] < 0.005
