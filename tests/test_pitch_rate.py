@@ -379,3 +379,48 @@ def test_scenario_key_and_fmu_parameter():
     start = {"V0": 8.0, "shear_exponent": 0.15, "inclination": 0.0, "theta_GS": 0.0}
     assert not fmu_scenario(p, start).options.pitch_rate_terms
     assert fmu_scenario(dict(p, pitch_rate_terms=True), start).options.pitch_rate_terms
+
+
+@pytest.mark.slow
+def test_fmu_parameter_runs_the_pitch_rate_model(bladesim_fmu):
+    """BladeSim.fmu with pitch_rate_terms = true: its outputs are those of the direct simulator of its scenario
+    with the option (and differ from the paper model's)."""
+    fmpy = pytest.importorskip("fmpy")
+    import shutil
+
+    from blade_sim.model import Inputs
+    from blade_sim.model.signals import OUTPUT_NAMES
+    from blade_sim.simulate import simulator_for
+    from fmu.blade_sim_fmu import fmu_scenario
+    from fmu.defaults import DEFAULTS
+
+    p = DEFAULTS.parameters
+    start = Inputs(**DEFAULTS.inputs)
+    refs = {}
+    for on in (False, True):
+        sc = fmu_scenario(dict(p, pitch_rate_terms=on), {n: getattr(start, n) for n in
+                                                         ("V0", "shear_exponent", "inclination", "theta_GS")})
+        assert sc.options.pitch_rate_terms is on
+        sim = simulator_for(sc, psi0=math.radians(p["azimuth_offset_deg"]), induced=p["induced"], inputs=start)
+        refs[on] = np.array([sim.step(0.01, start).values.copy() for _ in range(10)])
+    unz = fmpy.extract(str(bladesim_fmu))
+    md = fmpy.read_model_description(unz)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = fmpy.fmi2.FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier="BladeSim", instanceName="pr")
+    s.instantiate()
+    s.setBoolean([vr["pitch_rate_terms"], vr["use_numba"]], [True, True])
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    got = []
+    for k in range(10):
+        s.doStep(0.01 * k, 0.01)
+        got.append(s.getReal([vr[n] for n in OUTPUT_NAMES]))
+    s.terminate()
+    s.freeInstance()
+    shutil.rmtree(unz, ignore_errors=True)
+    got = np.array(got)
+    scale = np.maximum(np.abs(refs[True]).max(axis=0), 1e-30)
+    assert np.max(np.abs(got - refs[True]) / scale) < 1e-12
+    i = OUTPUT_NAMES.index("tip_torsion")
+    assert np.max(np.abs(refs[True][:, i] - refs[False][:, i])) > 1e-3 * np.max(np.abs(refs[False][:, i]))
