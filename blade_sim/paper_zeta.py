@@ -226,7 +226,7 @@ def section(out: Path, V, precones, results: dict, sw: dict, quick: bool) -> lis
       f"revolution, against the converged one (fourth-order Magnus, {ref['magnus_steps']} steps; change with twice "
       f"the steps {ref['step_error']:.1e}): torsion zeta {zt:+.6f} at omega = {omt:.3f}/rev. A mode "
       "exp(i omega psi) gains the factor |R(i omega h)| a step (R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24, "
-      "h = 2 pi / n), so zeta shifts by n ln|R(i omega h)| / (2 pi), the last column.\n")
+      "h = 2 pi / n), so zeta shifts by n ln|R(i omega h)| / (2 pi), the column 'predicted shift'.\n")
     w("| steps/rev | torsion zeta RK4 | RK4 - converged | predicted shift (closed form) | flap change | lag change |\n"
       "|---|---|---|---|---|---|\n")
     for r in rk:
@@ -273,7 +273,8 @@ def section(out: Path, V, precones, results: dict, sw: dict, quick: bool) -> lis
       f"both modes of operation (linear and linearized); negative at every point: {bool(np.all(fin_t < 0))}. The "
       "pitch-rate terms make torsion a damped mode (the paper's model leaves it at +0.001, set by x_A alone), at "
       f"about {abs(np.nanmean(allt)):.2f} in zeta, not 1: a physical reading of the paper's 'close to minus one' "
-      "for torsion would need several times this damping, the RK4 reading (b) needs none. "
+      f"for torsion would need about {1 / abs(np.nanmean(allt)):.0f} times this damping; the RK4 reading (b) "
+      "needs none. "
       "![zeta_torsion_pitch_rate](zeta_torsion_pitch_rate.png)\n")
     # lag figures with the pitch-rate terms
     w("#### Figs. 6-7 with the pitch-rate terms: do the conclusions stand?\n")

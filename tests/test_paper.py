@@ -24,8 +24,22 @@ def test_cli_paper_quick_writes_the_figures_tables_and_report(tmp_path):
         assert f"({fig}.png)" in report, fig
     for table in ("fig4_trim", "fig5_xA", "fig8_shadow_response", "fig9_10_cyclic_moments"):
         assert len((out / f"{table}.csv").read_text().splitlines()) > 2, table
-    zeta = {"zeta_flap_chord": 5, "zeta_torsion_rk4": 7, "zeta_torsion_pitch_rate": 4, "fig6_lag_pitch_rate": 4,
-            "fig7_lag_pitch_rate": 4}
+    # the paper's figures in the paper's model: rows of the quick run before the zeta section (commit dacd263)
+    before = {"fig4_trim": (0.1, [3.51433e-07, 190.127, -2.266]),
+              "fig5_xA": (0.001, [-0.502138, -0.5023, -0.0219286, -0.0218854, 0.00113752, 0.00113778]),
+              "fig6_lag": (0.4, [-0.0201162, -0.00363855, -0.0077628, 0.00483175, 0.00319198, 0.0117647]),
+              "fig7_lag": (0.4, [-0.0583065, -0.057957, -0.0601617, -0.0590799, -0.0630755, -0.0608176]),
+              "fig9_10_cyclic_moments": (0.1, [0.00452511, 0.00799984, 0.00354002, 0.0137083, 0.0186142, 0.0102037,
+                                               0.013403, 0.0155668, 0.00453626, 0.00801136, 0.0035482, 0.0137078,
+                                               0.01865, 0.0101722, 0.0134382, 0.015494])}
+    for name, (key, row) in before.items():
+        t = np.loadtxt(out / f"{name}.csv", delimiter=",", skiprows=1)
+        np.testing.assert_allclose(t[t[:, 0] == key][0, 1:], row, rtol=2e-6, atol=2e-12, err_msg=name)
+    from blade_sim.paper import V_BARS
+
+    nv = len(V_BARS[::2])  # the quick mode's wind speeds
+    zeta = {"zeta_flap_chord": 5, "zeta_torsion_rk4": 7, "zeta_torsion_pitch_rate": nv, "fig6_lag_pitch_rate": nv,
+            "fig7_lag_pitch_rate": nv}
     for name, n in zeta.items():  # the "zeta near -1" section (blade_sim.paper_zeta): its tables and figures
         assert len((out / f"{name}.csv").read_text().splitlines()) == n + 1, name
         assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG", name
