@@ -211,7 +211,8 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     # sensitivity to the reconstructed data (linear lag zeta and cyclic moment at the Fig. 8 case, and the trend
     # of lag zeta between V0_bar = 0.10 and 0.30 untrimmed)
     sens = _sensitivity(mod0, out, n_workers)
-    zeta_section = paper_zeta.section(out, V, PRECONES, results, sw, quick)  # the "zeta near -1" explained
+    # the "zeta near -1" explained
+    zeta_section = paper_zeta.section(_scenario_text, out, V, PRECONES, results, sw, quick)
     elapsed = time.perf_counter() - t0
     report = _report(out, V, tc, tc0, results, sw, resp, cyc_rows, sens, xa, elapsed, quick, zeta_section)
     return report

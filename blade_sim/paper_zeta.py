@@ -32,12 +32,12 @@ RK4_STEPS = (96, 128, 160, 200, 250, 300, 360)
 DOFS = ("flap 1", "lag 1", "torsion 1")
 
 
-def _scenario(**kw):
-    """The paper's case (``blade_sim.paper._scenario_text``) as a Scenario."""
-    from .paper import _WORK, _scenario_text
+def _scenario(case, **kw):
+    """The paper's case as a Scenario: ``case`` the scenario text of keywords (``blade_sim.paper._scenario_text``,
+    passed in: this module is below ``blade_sim.paper``)."""
     from .scenario import scenario_from_dict
 
-    return scenario_from_dict(tomllib.loads(_scenario_text(**kw)), "paper.toml", "", _WORK)
+    return scenario_from_dict(tomllib.loads(case(**kw)), "paper.toml", "", Path("."))
 
 
 def lock_number(blade, turbine) -> float:
@@ -50,15 +50,16 @@ def lock_number(blade, turbine) -> float:
     return turbine.rho * turbine.lift_slope * c75 * R**4 / Ib
 
 
-def chord_study(scales=CHORD_SCALES, V_bar: float = 0.10) -> np.ndarray:
+def chord_study(case, scales=CHORD_SCALES, V_bar: float = 0.10) -> np.ndarray:
     """(a) Rows per chord scale: scale, Lock number, -gamma/16, trimmed theta_GS (deg), angle of attack (deg) and
     lift coefficient a sin(alpha_e) at 0.75 R, shaft power (kW), flap zeta linear and linearized, lag and torsion
-    zeta (linear). The Fig. 8 case (beta_p = 7 deg, x_A/l = 0.001, no shadow), trimmed to 133 kW at V_bar."""
+    zeta (linear). The Fig. 8 case of ``case`` (see ``_scenario``; beta_p = 7 deg, x_A/l = 0.001, no shadow),
+    trimmed to 133 kW at V_bar."""
     from .model import build_model
     from .operating import operating_point, trim_scenario
     from .stability import stability
 
-    base = _scenario(V_bar=V_bar)
+    base = _scenario(case, V_bar=V_bar)
     rows = []
     for f in scales:
         sc, tp = trim_scenario(replace(base, blade=base.blade.scaled(chord=f)))
@@ -91,7 +92,7 @@ def rk4_zeta_shift(omega: float, n: int) -> float:
     return n * math.log(abs(complex(1 - x**2 / 2 + x**4 / 24, x - x**3 / 6))) / (2 * math.pi)
 
 
-def rk4_study(steps=RK4_STEPS, V_bar: float = 0.10):
+def rk4_study(case, steps=RK4_STEPS, V_bar: float = 0.10):
     """(b) The linear system's exponents of the Fig. 8 case from the RK4 transition matrix with n steps a
     revolution against the converged Magnus ones. Returns (rows, reference): rows n, torsion zeta RK4, Magnus,
     RK4 - Magnus, the closed-form shift (``rk4_zeta_shift`` at the converged torsion frequency), and the flap and
@@ -100,7 +101,7 @@ def rk4_study(steps=RK4_STEPS, V_bar: float = 0.10):
     from .operating import operating_point
     from .stability import stability
 
-    sc = _scenario(V_bar=V_bar)
+    sc = _scenario(case, V_bar=V_bar)
     model = build_model(sc.blade, sc.options, sc.turbine)
     inputs, _ = operating_point(sc, model)
     with warnings.catch_warnings():
@@ -181,9 +182,10 @@ def _plot_torsion(V, cols, path):
     return _save(fig, path)
 
 
-def section(out: Path, V, precones, results: dict, sw: dict, quick: bool) -> list[str]:
-    """Compute (a) and (b), collect (c) from the pool's ``results`` (``pitch_rate_jobs``) beside the paper's sweeps
-    ``sw`` (``blade_sim.paper``), write the tables and figures into out and return the report's lines."""
+def section(case, out: Path, V, precones, results: dict, sw: dict, quick: bool) -> list[str]:
+    """Compute (a) and (b) on the scenarios of ``case`` (``_scenario``), collect (c) from the pool's ``results``
+    (``pitch_rate_jobs``) beside the paper's sweeps ``sw`` (``blade_sim.paper``), write the tables and figures into
+    out and return the report's lines."""
     from . import plotting
     from .sweep import SweepResult
 
@@ -193,7 +195,7 @@ def section(out: Path, V, precones, results: dict, sw: dict, quick: bool) -> lis
     w("The paper says the flap and torsion zeta 'stayed close to minus one'; in its model on our blade flap is "
       "about -0.50 and torsion about 0. Two readings explain it with numbers.\n")
     # (a)
-    ch = chord_study()
+    ch = chord_study(case)
     np.savetxt(out / "zeta_flap_chord.csv", ch, delimiter=",", fmt="%.6g", header=CHORD_HEADER, comments="")
     _plot_chord(ch, out / "zeta_flap_chord.png")
     w("### (a) The chord: flap damping scales with the Lock number\n")
@@ -217,7 +219,7 @@ def section(out: Path, V, precones, results: dict, sw: dict, quick: bool) -> lis
       f"does not give. Torsion stays near 0 at every chord ({np.nanmin(ch[:, 10]):.4f} .. "
       f"{np.nanmax(ch[:, 10]):.4f}): the chord does not explain it. ![zeta_flap_chord](zeta_flap_chord.png)\n")
     # (b)
-    rk, ref = rk4_study()
+    rk, ref = rk4_study(case)
     np.savetxt(out / "zeta_torsion_rk4.csv", rk, delimiter=",", fmt="%.6g", header=RK4_HEADER, comments="")
     _plot_rk4(rk, out / "zeta_torsion_rk4.png")
     zt, omt = ref["torsion 1"]

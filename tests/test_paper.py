@@ -58,11 +58,12 @@ def test_paper_scenarios_are_the_papers_model_unless_asked():
     from blade_sim.paper import _scenario_text
     from blade_sim.paper_zeta import _scenario
 
+    case = _scenario_text
     assert "pitch_rate" not in _scenario_text() and "pitch_rate" not in _scenario_text(V_bar=0.4, precone=0.0)
     assert "x_A_over_l = 0.001\n[operating]" in _scenario_text()
     assert tomllib.loads(_scenario_text(pitch_rate=True))["model"]["pitch_rate_terms"] is True
-    assert _scenario().options.pitch_rate_terms is False
-    assert _scenario(pitch_rate=True).options.pitch_rate_terms is True
+    assert _scenario(case).options.pitch_rate_terms is False
+    assert _scenario(case, pitch_rate=True).options.pitch_rate_terms is True
 
 
 def test_rk4_torsion_zeta_against_the_rk4_stability_polynomial():
@@ -71,12 +72,13 @@ def test_rk4_torsion_zeta_against_the_rk4_stability_polynomial():
     on the imaginary axis), omega the rotating torsion frequency of the modes (29.6/rev); flap and lag (2.9, 4.4/rev)
     hardly move."""
     from blade_sim.modes import solve_modes
+    from blade_sim.paper import _scenario_text as case
     from blade_sim.paper_zeta import RK4_STEPS, _scenario, rk4_study
 
-    sc = _scenario()
+    sc = _scenario(case)
     omega = solve_modes(sc.blade, sc.turbine.Omega, 1, precone=sc.precone, tol=1e-7).per_rev("torsion")[0]
     assert omega == pytest.approx(29.61, abs=0.05)
-    rows, ref = rk4_study()
+    rows, ref = rk4_study(case)
     assert tuple(rows[:, 0]) == RK4_STEPS
     assert abs(ref["torsion 1"][0]) < 0.01 and ref["step_error"] < 1e-6  # the converged torsion: about 0
     for n, z_rk4, z_ref, _, _, dflap, dlag in rows:
@@ -92,12 +94,13 @@ def test_flap_zeta_against_the_chord_scales_with_the_lock_number():
     """(a): each chord scale trimmed to 133 kW at V0/(Omega R) = 0.10; the flap zeta grows with the chord as the
     Lock number gamma = rho a c(0.75 R) R^4 / I_b does (a rigid hinged blade: zeta = -gamma/16), the lift
     coefficient and the pitch at trim fall."""
+    from blade_sim.paper import _scenario_text as case
     from blade_sim.paper_zeta import CHORD_SCALES, _scenario, chord_study
 
-    rows = chord_study()
+    rows = chord_study(case)
     assert tuple(rows[:, 0]) == CHORD_SCALES
     np.testing.assert_allclose(rows[:, 6], 133.0, rtol=1e-5)  # the design shaft power at each
-    sc = _scenario()
+    sc = _scenario(case)
     b, t = sc.blade, sc.turbine
     R = b.hub_offset + b.length * math.cos(sc.precone)
     x = np.linspace(0, b.length, 5001)
