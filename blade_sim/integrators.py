@@ -1,7 +1,11 @@
 """The integrators of the model's equations, on the one right-hand side of ``blade_sim.model.kernel``.
 
-- ``rk4``: the classical 4th-order Runge-Kutta method in psi, fixed steps, inputs held over a call (zero-order
-  hold), outputs every n_out steps and a divergence check: the time-domain simulator and the periodic solution.
+- ``integrate``: fixed steps in psi, inputs held over a call (zero-order hold), outputs every n_out steps and a
+  divergence check: the time-domain simulator and the periodic solution. ETDRK4 (the structural part
+  ``kernel.stiff_part`` through its exponential and phi functions, the rest by Runge-Kutta: no numerical damping
+  of the stiff torsion, equilibria kept exactly) or the classical RK4 (a reference; at 1 deg steps its amplitude
+  error at 29.6/rev, ln|R(i omega h)| ~ -(omega h)^6 / 144 a step, damps the torsion by 0.007 in zeta, six times
+  its physical rate in the paper's model).
 - ``rk4_fundamental``: RK4 of an orbit together with the columns of the fundamental matrix of the linear (Eq. 26)
   or linearized (Eq. 32) system: the independent reference for the monodromy matrices.
 - ``magnus_linear``, ``magnus_linearized``: fourth-order Magnus steps (exponentials of the Gauss-point Jacobians,
@@ -17,51 +21,158 @@ import math
 import numpy as np
 
 from .model.jit import kernel
-from .model.kernel import rhs, rhs_jac
+from .model.kernel import rhs, rhs_jac, stiff_part
 from .model.outputs import outputs
 from .model.signals import Input
 
-__all__ = ["DIVERGENCE_LIMIT", "rk4", "step_outputs", "outputs_at", "rk4_fundamental", "mesh", "expm",
+__all__ = ["DIVERGENCE_LIMIT", "METHODS", "workspace", "integrate", "step_outputs", "outputs_at", "rk4_fundamental", "mesh", "expm",
            "magnus_linear", "magnus_linearized", "GAUSS_NODES"]
 
 DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
 
 
+METHODS = ("etd", "rk4")  # the time integrators: the default, and the classical reference
+
+
+def workspace(method: str, n_states: int) -> tuple[np.ndarray, np.ndarray]:
+    """The arrays that select and hold a method's data for ``integrate``: (expo, key). "etd": expo (7, n, n) holds
+    the stiff part L0 and its matrix functions (``_exponentials``), key (1,) the step they belong to (recomputed when
+    it changes); "rk4": an empty expo."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    k = 7 if method == "etd" else 0
+    return np.zeros((k, n_states, n_states)), np.full(1, np.nan)
+
+
 @kernel
-def rk4(psi, t, q, h, n, u, nl, kd, n_out, out):
-    """n RK4 steps of size h (rad); outputs every n_out steps into out (rows). Returns (psi, t, q, rows, status)
-    with status = -1 when all went well, else the index of the first coordinate that left DIVERGENCE_LIMIT."""
+def _mv(A, x, y):
+    """y = A @ x for a small dense matrix, into y (a loop: no BLAS call overhead, no allocation)."""
+    n, m = A.shape
+    for i in range(n):
+        acc = 0.0
+        for j in range(m):
+            acc += A[i, j] * x[j]
+        y[i] = acc
+
+
+@kernel
+def _phi(A, k):
+    """exp(A) and phi_1(A) .. phi_k(A) (phi_j(z) = sum_i z^i / (i + j)!) as the first block row of the exponential
+    of the block matrix [[A, I, 0 ..], [0, 0, I ..], .., [0 .. 0]] (Saad 1992; no inverse of A): (k + 1, n, n)."""
+    n = A.shape[0]
+    m = (k + 1) * n
+    B = np.zeros((m, m))
+    B[:n, :n] = A
+    for j in range(k):
+        for i in range(n):
+            B[j * n + i, (j + 1) * n + i] = 1.0
+    X = expm(B)
+    out = np.empty((k + 1, n, n))
+    for j in range(k + 1):
+        out[j] = X[:n, j * n:(j + 1) * n]
+    return out
+
+
+@kernel
+def _exponentials(u, h, kd, expo, key):
+    """Fill expo with L0 = ``stiff_part`` at zero collective pitch (so that it depends on the model only; the pitch
+    terms, a part in 900 of the torsion stiffness, stay in the remainder) and the matrices of the method for the
+    step h, unless key says they are those of h already: [L0, exp(L0 h/2), (h/2) phi1(L0 h/2), exp(L0 h),
+    h (phi1 - 3 phi2 + 4 phi3), 2 h (phi2 - 2 phi3), h (4 phi3 - phi2)] (phi_j of L0 h)."""
+    if key[0] == h:
+        return
+    u0 = u.copy()
+    u0[Input.theta_GS] = 0.0
+    stiff_part(u0, kd, expo[0])
+    half = _phi((0.5 * h) * expo[0], 1)
+    expo[1] = half[0]
+    expo[2] = (0.5 * h) * half[1]
+    full = _phi(h * expo[0], 3)
+    expo[3] = full[0]
+    expo[4] = h * (full[1] - 3.0 * full[2] + 4.0 * full[3])
+    expo[5] = (2.0 * h) * (full[2] - 2.0 * full[3])
+    expo[6] = h * (4.0 * full[3] - full[2])
+    key[0] = h
+
+
+@kernel
+def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
+    """n steps of size h (rad) from (psi, t, q); outputs every n_out steps into out (rows). Returns
+    (psi, t, q, rows, status) with status = -1 when all went well, else the index of the first coordinate that left
+    DIVERGENCE_LIMIT.
+
+    The method follows ``expo`` (``workspace``). ETDRK4 (Cox & Matthews 2002) when it holds the matrix functions:
+    with L0 = ``stiff_part`` (constant) and g = q' - L0 q,
+        a = E q + P g(q),  b = E q + P g(a),  c = E a + P (2 g(b) - g(q)),
+        q+ = exp(L0 h) q + F1 g(q) + F2 (g(a) + g(b)) + F3 g(c),   E = exp(L0 h / 2), P = (h / 2) phi1(L0 h / 2),
+    (F1..F3 in ``_exponentials``; a, b at psi + h/2, c at psi + h): exact for the structural oscillators (no
+    numerical damping of the 29.6/rev torsion), fourth order in the rest (aerodynamics, periodic gravity tension,
+    the quadratic terms, the forcing), and a fixed point of q' stays one. Classical RK4 when expo is empty."""
     Om = kd.Omega
     dt = h / Om
     rows = 0
     status = -1
     uk = u.copy()
-    acc = np.empty(q.shape[0])
-    k = q
+    etd = expo.shape[0] > 0
+    if etd:
+        _exponentials(u, h, kd, expo, key)
+    ns = q.shape[0]
+    q = q.copy()
+    qs = np.empty(ns)  # work vectors: no allocation in the loop
+    w = np.empty(ns)
+    Eq = np.empty(ns)
+    a = np.empty(ns)
+    sa = np.empty(ns)  # the ETD stage a
+    G = np.empty((4, ns))  # the stages' slopes
     for i in range(n):
-        # the four stages through one call of the kernel (compiled: one inlined copy of it, a quarter of the
-        # compilation time); acc = k1 + 2 k2 + 2 k3 + k4 summed in that order
+        # the four stages through one call of the right-hand side (compiled: one inlined copy of it, a quarter of
+        # the compilation time)
         for s in range(4):
+            c = 0.0 if s == 0 else (1.0 if s == 3 else 0.5)
             if s == 0:
-                ps = psi
-                qs = q
-                uk[Input.t] = t
-            elif s == 3:
-                ps = psi + h
-                qs = q + h * k
-                uk[Input.t] = t + dt
+                qs[:] = q
+                if etd:
+                    _mv(expo[1], q, Eq)
+            elif etd:
+                if s == 3:  # c = E a + P (2 g(b) - g(q))
+                    for j in range(ns):
+                        w[j] = 2.0 * G[2, j] - G[0, j]
+                    _mv(expo[2], w, a)
+                    _mv(expo[1], sa, w)
+                    for j in range(ns):
+                        qs[j] = w[j] + a[j]
+                else:  # a = E q + P g(q), b = E q + P g(a)
+                    _mv(expo[2], G[s - 1], w)
+                    for j in range(ns):
+                        qs[j] = Eq[j] + w[j]
+                    if s == 1:
+                        sa[:] = qs
             else:
-                ps = psi + 0.5 * h
-                qs = q + 0.5 * h * k
-                uk[Input.t] = t + 0.5 * dt
-            k = rhs(ps, qs, uk, nl, kd)
-            if s == 0:
-                acc[:] = k
-            elif s == 3:
-                acc += k
+                for j in range(ns):
+                    qs[j] = q[j] + (c * h) * G[s - 1, j]
+            uk[Input.t] = t + c * dt
+            f = rhs(psi + c * h, qs, uk, nl, kd)
+            if etd:  # the remainder g = q' - L0 q
+                _mv(expo[0], qs, w)
+                for j in range(ns):
+                    G[s, j] = f[j] - w[j]
             else:
-                acc += 2.0 * k
-        q = q + (h / 6.0) * acc
+                G[s] = f
+        if etd:  # q+ = exp(L0 h) q + F1 g(q) + F2 (g(a) + g(b)) + F3 g(c)
+            _mv(expo[3], q, a)
+            _mv(expo[4], G[0], w)
+            for j in range(ns):
+                a[j] += w[j]
+                qs[j] = G[1, j] + G[2, j]
+            _mv(expo[5], qs, w)
+            for j in range(ns):
+                a[j] += w[j]
+            _mv(expo[6], G[3], w)
+            for j in range(ns):
+                q[j] = a[j] + w[j]
+        else:  # q+ = q + h/6 (k1 + 2 k2 + 2 k3 + k4), summed in that order
+            for j in range(ns):
+                q[j] += (h / 6.0) * (G[0, j] + 2.0 * G[1, j] + 2.0 * G[2, j] + G[3, j])
         psi = psi + h
         t = t + dt
         bad = -1
@@ -85,10 +196,11 @@ def rk4(psi, t, q, h, n, u, nl, kd, n_out, out):
 
 
 @kernel
-def step_outputs(state, h, n, u, nl, kd, out_row):
-    """n RK4 steps (as rk4) of the state [t, psi, q] in place and the outputs at the end state with the end time's
-    inputs into out_row, in one call (one dispatch per co-simulation step). Returns the status of rk4."""
-    psi, t, q, rows, status = rk4(state[1], state[0], state[2:], h, n, u, nl, kd, n, out_row.reshape(1, -1))
+def step_outputs(state, h, n, u, nl, kd, out_row, expo, key):
+    """n steps (as ``integrate``) of the state [t, psi, q] in place and the outputs at the end state with the end
+    time's inputs into out_row, in one call (one dispatch per co-simulation step). Returns the status."""
+    psi, t, q, rows, status = integrate(state[1], state[0], state[2:], h, n, u, nl, kd, n, out_row.reshape(1, -1),
+                                        expo, key)
     state[0] = t
     state[1] = psi
     state[2:] = q

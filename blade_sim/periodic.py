@@ -8,7 +8,7 @@ fundamental matrix of q' = L q (Eq. 28) after one revolution, and the unique per
 
 q_p the forced response of Eq. 25 from rest: the general solution is q(2 pi) = Phi(2 pi) q0 + q_p(2 pi) and
 periodicity asks q(2 pi) = q0. The linearized system about that orbit (Eqs. 30-34) has the monodromy Phi_N. The
-integration is the model's own (``blade_sim.integrators``: the simulator's RK4, or Magnus steps) on the one
+integration is the model's own (``blade_sim.integrators``: the simulator's steps, or Magnus steps) on the one
 right-hand side, so nothing here repeats the physics.
 """
 
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError, NumericalError
-from .integrators import GAUSS_NODES, magnus_linear, magnus_linearized, mesh, rk4, rk4_fundamental
+from .integrators import GAUSS_NODES, integrate, magnus_linear, magnus_linearized, mesh, rk4_fundamental, workspace
 from .model import BladeModel, Inputs
 from .model.kernel import rhs_jac
 from .model.signals import OUTPUTS, Input
@@ -64,25 +64,26 @@ def _eq29(Phi: np.ndarray, qp: np.ndarray, min_distance: float):
 
 
 def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_steps: int = 1440,
-                      min_distance: float = 1e-6, trace: bool = False) -> PeriodicSolution:
-    """The periodic solution of the linear system (Eqs. 27 and 29) of the simulator's RK4 with n_steps a
+                      min_distance: float = 1e-6, trace: bool = False, method: str = "rk4") -> PeriodicSolution:
+    """The periodic solution of the linear system (Eqs. 27 and 29) of the simulator's ``method`` with n_steps a
     revolution (the start from which a simulation at that step is periodic), see the module docstring.
 
-    Phi and q_p come from the simulator's own compiled RK4 (``blade_sim.integrators.rk4``, nothing else to compile):
-    the linear system is run one revolution from rest (q_p) and from each scaled unit state eps e_j (eps Phi e_j +
-    q_p; RK4 is linear on a linear system, so this is the RK4 fundamental matrix to rounding). ``trace``: also
+    Phi and q_p come from the simulator's own compiled steps (``blade_sim.integrators.integrate``): the linear
+    system is run one revolution from rest (q_p) and from each scaled unit state eps e_j (eps Phi e_j + q_p; both
+    methods are linear on a linear system, so this is their fundamental matrix to rounding). ``trace``: also
     int tr L dpsi (the trapezoid rule on the step starts, for the Liouville check). Raises NumericalError when a
     multiplier is within ``min_distance`` of 1 (Eq. 27 has then no unique solution; the test is on the multipliers,
     not on zeta).
     """
-    f = model.kernel(rk4)
+    f = model.kernel(integrate)
     n = model.n_states
+    expo, key = workspace(method, n)
     h = 2 * math.pi / n_steps
     u = inputs.vector(psi0 / model.Omega)
     none = np.empty((0, len(OUTPUTS)))
 
     def rev(q):
-        r = f(float(psi0), psi0 / model.Omega, q, h, int(n_steps), u, 0.0, model.data, 0, none)
+        r = f(float(psi0), psi0 / model.Omega, q, h, int(n_steps), u, 0.0, model.data, 0, none, expo, key)
         return r[2], r[4] < 0
 
     eps = 1e-3  # unit states scaled to stay far inside the simulator's divergence limit (|q| < 1)
@@ -94,7 +95,8 @@ def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_st
         qe, ok_j = rev(e)
         ok = ok and ok_j
         Phi[:, j] = (qe - qp) / eps
-    if not ok:  # a growing linear system: the RK4 fundamental matrix directly (no divergence check)
+    if not ok:  # a growing linear system: the RK4 fundamental matrix directly (no divergence check; Lawson's
+        # differs from it by the step error, ~1e-8 at 1 deg)
         F = fundamental(model, inputs, psi0=psi0, n_steps=n_steps)
         Phi, qp = F.Phi, F.q_end
     lam, q0 = _eq29(Phi, qp, min_distance)

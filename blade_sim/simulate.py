@@ -1,10 +1,12 @@
 """The time-domain simulator: the nonlinear equations q' = Z + L q + N (``blade_sim.model``) stepped by the
-fixed-step RK4 of ``blade_sim.integrators``, for co-simulation steps and recorded runs, and scipy's solve_ivp for
-reference runs.
+fixed-step integrators of ``blade_sim.integrators``, for co-simulation steps and recorded runs, and scipy's
+solve_ivp for reference runs.
 
-The step is split into equal substeps of at most ``max_substep`` (rad of azimuth, 1 deg by default; the torsion
-mode at 29.6/rev then has omega h = 0.52, well inside RK4's stability limit of 2.8). Inputs are held over a step
-(zero-order hold). Time: t in s, psi = psi0 + Omega t. The state is a plain float64 array [t, psi, q (6N)], saved
+The step is split into equal substeps of at most ``max_substep`` (rad of azimuth, 1 deg by default). The method is
+ETDRK4 ("etd", the default, ``blade_sim.integrators``): it takes the structural oscillators exactly, so the 29.6/rev
+torsion is not damped numerically; the classical RK4 ("rk4") is the reference (at 1 deg it damps the torsion by
+0.007 in zeta).
+Inputs are held over a step (zero-order hold). Time: t in s, psi = psi0 + Omega t. The state is a plain float64 array [t, psi, q (6N)], saved
 and restored exactly. A run that diverges or is interrupted keeps what it computed (``SimulationResult.status``).
 """
 
@@ -17,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError, NumericalError
-from .integrators import DIVERGENCE_LIMIT, outputs_at, rk4, step_outputs
+from .integrators import DIVERGENCE_LIMIT, METHODS, integrate, outputs_at, step_outputs, workspace
 from .model import BladeModel, Inputs, build_model
 from .model.aero import ALPHA_LINEAR
 from .model.blade_model import input_values
@@ -86,18 +88,22 @@ class Simulator:
             time-varying inputs are then perturbations with a frozen wake); "none" sets it to 0; "fixed" keeps the
             value given in the inputs.
         psi0: initial azimuth (rad); q0: initial state (zeros by default); t0: initial time (s).
-        max_substep: largest RK4 step in azimuth, rad. linear: integrate the linear system (N = 0).
+        max_substep: largest step in azimuth, rad. linear: integrate the linear system (N = 0).
+        method: "etd" (default) or "rk4" (``blade_sim.integrators``).
     """
 
     def __init__(self, model: BladeModel, inputs: Inputs, *, psi0: float = 0.0, q0: np.ndarray | None = None,
                  t0: float = 0.0, max_substep: float = math.radians(1.0), linear: bool = False,
-                 induced: str = "momentum", jit: bool | None = None):
+                 induced: str = "momentum", jit: bool | None = None, method: str = "etd"):
         if induced not in ("momentum", "initial", "none", "fixed"):
             raise InputError("simulator", "induced", f"must be 'momentum', 'initial', 'none' or 'fixed', got "
                              f"{induced!r}")
         if not (math.isfinite(max_substep) and 0 < max_substep <= math.radians(10.0)):
             raise InputError("simulator", "max_substep", f"must lie in (0, 10 deg], got {max_substep!r} rad")
+        if method not in METHODS:
+            raise InputError("simulator", "method", f"must be one of {', '.join(METHODS)}, got {method!r}")
         self.model = model
+        self.method = method
         self.induced = induced
         self.linear = linear
         self.max_substep = float(max_substep)
@@ -107,6 +113,7 @@ class Simulator:
         if q.shape != (n,) or not np.all(np.isfinite(q)):
             raise InputError("simulator", "q0", f"must be {n} finite numbers")
         self._state = np.concatenate([[float(t0), float(psi0)], q])
+        self._expo, self._key = workspace(method, n)  # the method's exponentials, kept between steps
         self._nu_key = None
         self._nu = 0.0
         self._warned_alpha = False
@@ -208,7 +215,7 @@ class Simulator:
         if self.jit and self._step_fn is None:
             row = np.empty(_N_OUT)
             self._step_fn = entry_point(step_outputs, (self._state.copy(), 0.01, 1, self._uvec, self._nl,
-                                                       self.model.data, row))
+                                                       self.model.data, row, self._expo, self._key))
 
     def _resolve(self, inputs: Inputs) -> Inputs:
         """The inputs with the induced velocity resolved, as they would be stepped (checked; the simulator's
@@ -283,11 +290,11 @@ class Simulator:
         f = self._step_fn
         if f is None:
             if self.jit:
-                args = (st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row)
+                args = (st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row, self._expo, self._key)
                 f = self._step_fn = entry_point(step_outputs, args)
             else:
                 f = self._kernel(step_outputs)
-        status = f(st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row)
+        status = f(st, Om * dt / n, n, self._uvec, self._nl, self.model.data, row, self._expo, self._key)
         if status >= 0:
             self._check(status, float(st[0]), st[2:])
         self._state = st
@@ -345,9 +352,10 @@ class Simulator:
             raise self._diverged(status, t, q)
 
     def _integrate(self, h, n, n_out, out):
-        """n RK4 steps of h from the current state, outputs every n_out into out: (rows, status, t, psi, q)."""
-        psi, t, q, rows, status = self._kernel(rk4)(self.psi, self.t, self._state[2:].copy(), h, n, self._u(),
-                                                    self._nl, self.model.data, n_out, out)
+        """n steps of h from the current state, outputs every n_out into out: (rows, status, t, psi, q)."""
+        psi, t, q, rows, status = self._kernel(integrate)(self.psi, self.t, self._state[2:].copy(), h, n, self._u(),
+                                                          self._nl, self.model.data, n_out, out, self._expo,
+                                                          self._key)
         return rows, status, t, psi, q
 
     def _kernel(self, f):
@@ -451,14 +459,15 @@ class _Progress:
 def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 0.0, induced: str | None = None,
                   inputs: Inputs | None = None) -> Simulator:
     """The one way from a scenario to a simulator: its model, and a simulator at the scenario's initial condition
-    (rest, or Eq. 29's periodic solution at the simulator's own RK4 step) at azimuth psi0 (rad) and time t0 (s).
+    (rest, or Eq. 29's periodic solution of the simulator's own method and step) at azimuth psi0 (rad) and time t0
+    (s).
     ``induced``: the simulator's induced-velocity model (``Simulator``; default the scenario's); ``inputs``: the
     start inputs (default the scenario's)."""
     model = build_model(scenario.blade, scenario.options, scenario.turbine, jit=jit)
     sim = Simulator(model, scenario.inputs if inputs is None else inputs, psi0=psi0, t0=t0, linear=scenario.linear,
                     induced=scenario.induced if induced is None else induced, max_substep=scenario.max_substep)
     if scenario.initial == "periodic":
-        ps = periodic_solution(model, sim.inputs, psi0=psi0,
+        ps = periodic_solution(model, sim.inputs, psi0=psi0, method=sim.method,
                                n_steps=max(360, int(round(2 * math.pi / scenario.max_substep))))
         sim.set_state(np.concatenate([[t0, psi0], ps.q0]))
     return sim
