@@ -12,6 +12,9 @@ simulator, and the comparison is printed (a golden is only as good as the check 
 - the mean out-of-plane root force against the rigid rotor's thrust share minus the centrifugal precone relief
   int m Omega^2 (e1 + x cos bp) sin bp dx: within 15 % of that relief (not for the gust case);
 - the periodicity of the start (Eq. 29) for the steady scenarios: the end state within 2 % of the start's range.
+
+The runs use the simulator's default integrator (ETDRK4) and its periodic start. After regenerating,
+``python tests/golden/compare_goldens.py OLD_DIR NEW_DIR`` prints how far each channel moved.
 """
 
 from __future__ import annotations
