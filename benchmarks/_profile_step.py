@@ -1,0 +1,197 @@
+"""Compiled timing loops for bench_integrator's 'where the time goes': one ETDRK4 step of the simulator split into
+the kernels it calls (``blade_sim.model.kernel``: rhs, aero_forces, structural_forces and the parts of the
+aerodynamic quadrature; the integrator's matrix-vector products).
+
+Each loop is a numba function that calls one kernel n times with a slowly changing azimuth and state (so nothing
+is hoisted out of the loop; the state is a copy) and sums one component of the result (so nothing is dropped);
+the switch of the quadratic terms (nl = 1) is an argument, as in the integrator, not a constant numba could fold.
+The kernels are inlined into the loops as into the integrator, so the figures are those of the same code, but
+outside the integrator's loop (its register allocation and scheduling differ): the parts need not add up exactly
+to the whole step.
+
+The loops are compiled on every run (no numba cache: the kernels live in other files, which numba's cache does not
+check), about 10-20 s. Imported only when the profile is run (it imports blade_sim and numba).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from blade_sim.model import kernel as K
+from blade_sim.model.kinematics import field_acceleration, section_motion
+
+try:  # the integrator's matrix-vector product (a private helper: absent in other checkouts)
+    from blade_sim.integrators import _mv
+except ImportError:  # pragma: no cover
+    _mv = None
+
+_rhs = K.rhs
+_aero = K.aero_forces
+_struct = K.structural_forces
+_setup = K.section_loads_setup
+_section_aero = K.section_aero
+_pitch = K._pitch
+_strip = K.strip if hasattr(K, "strip") else None
+if _strip is None:
+    from blade_sim.model.aero import strip as _strip
+
+
+@numba.njit
+def loop_rhs(n, q, u, kd, nl):
+    s = 0.0
+    for i in range(n):
+        q[0] += 1e-15
+        s += _rhs(0.1 + 1e-9 * i, q, u, nl, kd)[0]
+    return s
+
+
+@numba.njit
+def loop_aero(n, q, u, kd, nl):
+    s = 0.0
+    for i in range(n):
+        q[0] += 1e-15
+        s += _aero(0.1 + 1e-9 * i, q, u, nl, kd)[0]
+    return s
+
+
+@numba.njit
+def loop_struct(n, q, u, kd, nl):
+    """structural_forces with its field acceleration and pitch terms, as rhs calls it."""
+    s = 0.0
+    n3 = q.shape[0] // 2
+    c2t, s2t = _pitch(u)
+    for i in range(n):
+        q[0] += 1e-15
+        ax, ay, az = field_acceleration(0.1 + 1e-9 * i, u, kd.gravity, kd.Omega, kd.length, kd.precone)
+        s += _struct(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)[0]
+    return s
+
+
+@numba.njit
+def loop_motion(n, q, u, kd, nl):
+    """section_motion at every aerodynamic point (the modal sums of the deflections)."""
+    s = 0.0
+    for _ in range(n):
+        q[0] += 1e-15
+        for p in range(kd.xa.shape[0]):
+            s += section_motion(q, p, kd)[0]
+    return s
+
+
+@numba.njit
+def loop_section(n, q, u, kd, nl):
+    """section_motion and section_aero (the air velocity with its shear, the elastic velocities) at every point."""
+    s = 0.0
+    for i in range(n):
+        q[0] += 1e-15
+        setup = _setup(0.1 + 1e-9 * i, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
+        for p in range(kd.xa.shape[0]):
+            s += _section_aero(section_motion(q, p, kd), p, kd, setup)[0]
+    return s
+
+
+@numba.njit
+def loop_strip(n, q, u, kd, nl):
+    """As loop_section, and the strip loads (``strip``) at every point: aero_forces without the projection on the
+    modes and its array."""
+    s = 0.0
+    for i in range(n):
+        q[0] += 1e-15
+        setup = _setup(0.1 + 1e-9 * i, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
+        for p in range(kd.xa.shape[0]):
+            a = _section_aero(section_motion(q, p, kd), p, kd, setup)
+            py, pz, qx = _strip(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], nl)
+            s += py + pz + qx
+    return s
+
+
+@numba.njit
+def loop_alloc(n, m):
+    """One small array allocated (and freed) per iteration, as the kernels do for their results."""
+    s = 0.0
+    for i in range(n):
+        a = np.empty(m)
+        a[0] = 1e-9 * i
+        s += a[0]
+    return s
+
+
+if _mv is not None:
+    @numba.njit
+    def loop_mv(n, A, x):
+        """n matrix-vector products y = A x of the integrator's ``_mv`` (alternating between two vectors)."""
+        y = np.empty_like(x)
+        z = x.copy()
+        for i in range(n):
+            if i % 2 == 0:
+                _mv(A, z, y)
+            else:
+                _mv(A, y, z)
+        return z[0] + y[0]
+else:  # pragma: no cover
+    loop_mv = None
+
+
+def per_call(f, n, *args, repeats=3):
+    """Seconds per iteration of compiled loop f(n, *args) (best of repeats, after one compiling call)."""
+    f(10, *args)
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        f(n, *args)
+        best = min(best, time.perf_counter() - t)
+    return best / n
+
+
+def profile(sim, n: int = 200_000) -> dict[str, float | None]:
+    """Seconds per call of each part for the simulator's model, state and inputs: rhs, aero_forces,
+    structural_forces (with field_acceleration), the aerodynamic points' section_motion, section_motion +
+    section_aero, + strip, one small allocation, one matrix-vector product of the state's size, rhs without
+    aerodynamics; None where a kernel has another signature in this checkout."""
+    q = np.array(sim.q)  # a copy: the loops change q[0] by 1e-15 a call
+    u = sim._u() if hasattr(sim, "_u") else sim.inputs.vector(0.0)
+    kd = sim.model.data
+    out: dict[str, float | None] = {}
+    a = (q, u, kd, 1.0)
+    cases = {"rhs": (loop_rhs, a), "aero_forces": (loop_aero, a), "structural_forces": (loop_struct, a),
+             "section_motion (all points)": (loop_motion, a), "+ section_aero (all points)": (loop_section, a),
+             "+ strip (all points)": (loop_strip, a), "allocation": (loop_alloc, (q.shape[0] // 2,))}
+    if hasattr(kd, "_replace") and hasattr(kd, "aero"):  # the right-hand side without aerodynamics
+        cases["rhs without aerodynamics"] = (loop_rhs, (q, u, kd._replace(aero=False), 1.0))
+    if loop_mv is not None:
+        A = np.ascontiguousarray(sim._expo[3]) if getattr(sim, "_expo", np.empty(0)).shape[0] > 3 else \
+            np.eye(q.shape[0])
+        cases["matrix-vector product"] = (loop_mv, (A, q.copy()))
+    for name, (f, args) in cases.items():
+        try:
+            out[name] = per_call(f, n, *args)
+        except Exception:  # noqa: BLE001 - another kernel signature in this checkout: no figure
+            out[name] = None
+    return out
+
+
+def integrator_step(sim, method: str, aero: bool = True, n: int = 3600, repeats: int = 7) -> float | None:
+    """Seconds per step of the compiled ``blade_sim.integrators.integrate`` (no outputs) at the simulator's state,
+    inputs and step, by ``method``; aero False: with the aerodynamics switched off in the kernel data (the
+    integrator's own cost then stands out against a cheap right-hand side). None when this checkout has no such
+    integrator."""
+    try:
+        from blade_sim.integrators import integrate, workspace
+    except ImportError:  # pragma: no cover
+        return None
+    kd = sim.model.data if aero else sim.model.data._replace(aero=False)
+    expo, key = workspace(method, sim.model.n_states)
+    u = sim._u()
+    out = np.empty((0, 1))
+    q = np.array(sim.q)
+    h = sim.max_substep
+    integrate(0.0, 0.0, q, h, 10, u, 1.0, kd, 0, out, expo, key)
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        integrate(0.0, 0.0, q, h, n, u, 1.0, kd, 0, out, expo, key)
+        best = min(best, time.perf_counter() - t)
+    return best / n
