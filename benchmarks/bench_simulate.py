@@ -1,4 +1,7 @@
-"""Speed of the time-domain simulator on the Mod-0 blade (nonlinear, 1 deg RK4 steps, 100 revolutions).
+"""Speed of the time-domain simulator on the Mod-0 blade (nonlinear, 1 deg steps, 100 revolutions).
+
+The simulator's default integrator (ETDRK4 since b15b79a, the classical RK4 before; four right-hand sides a step
+either way); bench_integrator.py compares the two methods on one checkout and splits a step's time.
 
 Targets (issue "Aeroelastic equations of motion and the nonlinear time-domain simulator"): N = 1 at least 2000x
 faster than real time (100 revolutions = 150 s of turbine time in at most 75 ms), N = 3 at least 300x.
@@ -77,7 +80,9 @@ def main(argv=None) -> int:
             for _ in range(k):
                 model.rhs(0.1, q, inputs)
             per_rhs = (time.perf_counter() - t0) / k
-            print(f"N = {n}: {revs:g} revolutions ({turbine_time:.1f} s turbine time, {steps} RK4 steps)")
+            method = getattr(sim, "method", "rk4")  # a checkout without the choice: RK4
+            rep.note("integrator", method)
+            print(f"N = {n}: {revs:g} revolutions ({turbine_time:.1f} s turbine time, {steps} {method.upper()} steps)")
             print(f"   states only          {1e3 * t1:8.1f} ms (median {1e3 * m1:.1f})  "
                   f"{turbine_time / t1:7.0f}x real time"
                   f"  target {TARGET[n]:.0f}x -> {turbine_time / t1 / TARGET[n]:.2f} of target")
