@@ -21,12 +21,12 @@ import math
 import numpy as np
 
 from .model.jit import kernel
-from .model.kernel import rhs, rhs_jac, stiff_part
+from .model.kernel import rhs, rhs_into, rhs_jac, stiff_part
 from .model.outputs import outputs
 from .model.signals import Input
 
-__all__ = ["DIVERGENCE_LIMIT", "METHODS", "workspace", "integrate", "step_outputs", "outputs_at", "rk4_fundamental", "mesh", "expm",
-           "magnus_linear", "magnus_linearized", "GAUSS_NODES"]
+__all__ = ["DIVERGENCE_LIMIT", "METHODS", "workspace", "integrate", "step_outputs", "outputs_at", "rk4_fundamental",
+           "mesh", "expm", "magnus_linear", "magnus_linearized", "GAUSS_NODES"]
 
 DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
 
@@ -45,14 +45,21 @@ def workspace(method: str, n_states: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @kernel
-def _mv(A, x, y):
-    """y = A @ x for a small dense matrix, into y (a loop: no BLAS call overhead, no allocation)."""
+def _mv(A, x, y, i0, j0):
+    """y[i] = sum_{j >= j0} A[i, j] x[j] for the rows i >= i0 (a loop: no BLAS call overhead, no allocation; two
+    partial sums for a shorter dependency chain)."""
     n, m = A.shape
-    for i in range(n):
-        acc = 0.0
-        for j in range(m):
-            acc += A[i, j] * x[j]
-        y[i] = acc
+    for i in range(i0, n):
+        a0 = 0.0
+        a1 = 0.0
+        j = j0
+        while j + 1 < m:
+            a0 += A[i, j] * x[j]
+            a1 += A[i, j + 1] * x[j + 1]
+            j += 2
+        if j < m:
+            a0 += A[i, j] * x[j]
+        y[i] = a0 + a1
 
 
 @kernel
@@ -116,6 +123,9 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
     etd = expo.shape[0] > 0
     if etd:
         _exponentials(u, h, kd, expo, key)
+        L0, E, P, E2, F1, F2, F3 = expo[0], expo[1], expo[2], expo[3], expo[4], expo[5], expo[6]
+    else:
+        L0 = E = P = E2 = F1 = F2 = F3 = np.zeros((1, 1))
     ns = q.shape[0]
     q = q.copy()
     qs = np.empty(ns)  # work vectors: no allocation in the loop
@@ -124,6 +134,9 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
     a = np.empty(ns)
     sa = np.empty(ns)  # the ETD stage a
     G = np.empty((4, ns))  # the stages' slopes
+    f = np.empty(ns)
+    Fw = np.empty((ns // 2, 2))  # the right-hand side's work space
+    h3 = ns // 2  # the remainder g has a zero upper half: q' = [x', ..] and L0 = [[0, I], ..] exactly
     for i in range(n):
         # the four stages through one call of the right-hand side (compiled: one inlined copy of it, a quarter of
         # the compilation time)
@@ -132,42 +145,52 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
             if s == 0:
                 qs[:] = q
                 if etd:
-                    _mv(expo[1], q, Eq)
+                    _mv(E, q, Eq, 0, 0)
             elif etd:
                 if s == 3:  # c = E a + P (2 g(b) - g(q))
-                    for j in range(ns):
+                    for j in range(h3, ns):
                         w[j] = 2.0 * G[2, j] - G[0, j]
-                    _mv(expo[2], w, a)
-                    _mv(expo[1], sa, w)
+                    _mv(P, w, a, 0, h3)
+                    _mv(E, sa, w, 0, 0)
                     for j in range(ns):
                         qs[j] = w[j] + a[j]
                 else:  # a = E q + P g(q), b = E q + P g(a)
-                    _mv(expo[2], G[s - 1], w)
+                    for j in range(h3, ns):
+                        w[j] = G[s - 1, j]
+                    _mv(P, w, a, 0, h3)
                     for j in range(ns):
-                        qs[j] = Eq[j] + w[j]
+                        qs[j] = Eq[j] + a[j]
                     if s == 1:
                         sa[:] = qs
             else:
                 for j in range(ns):
                     qs[j] = q[j] + (c * h) * G[s - 1, j]
             uk[Input.t] = t + c * dt
-            f = rhs(psi + c * h, qs, uk, nl, kd)
+            rhs_into(psi + c * h, qs, uk, nl, kd, Fw, f)
             if etd:  # the remainder g = q' - L0 q
-                _mv(expo[0], qs, w)
-                for j in range(ns):
+                _mv(L0, qs, w, h3, 0)
+                for j in range(h3):
+                    G[s, j] = 0.0
+                for j in range(h3, ns):
                     G[s, j] = f[j] - w[j]
             else:
-                G[s] = f
+                for j in range(ns):
+                    G[s, j] = f[j]
         if etd:  # q+ = exp(L0 h) q + F1 g(q) + F2 (g(a) + g(b)) + F3 g(c)
-            _mv(expo[3], q, a)
-            _mv(expo[4], G[0], w)
+            _mv(E2, q, a, 0, 0)
+            for j in range(h3, ns):
+                qs[j] = G[0, j]
+            _mv(F1, qs, w, 0, h3)
             for j in range(ns):
                 a[j] += w[j]
+            for j in range(h3, ns):
                 qs[j] = G[1, j] + G[2, j]
-            _mv(expo[5], qs, w)
+            _mv(F2, qs, w, 0, h3)
             for j in range(ns):
                 a[j] += w[j]
-            _mv(expo[6], G[3], w)
+            for j in range(h3, ns):
+                qs[j] = G[3, j]
+            _mv(F3, qs, w, 0, h3)
             for j in range(ns):
                 q[j] = a[j] + w[j]
         else:  # q+ = q + h/6 (k1 + 2 k2 + 2 k3 + k4), summed in that order

@@ -10,8 +10,7 @@ each with a table (CSV) and a figure (PNG), and the model beyond the paper:
     exp(i omega psi) by R(i omega h) a step (h = 2 pi / n, R the RK4 stability polynomial), so it shifts zeta by
     n ln|R(i omega h)| / (2 pi): about -1 for the 29.6/rev torsion at n = 128 (``RK4_STEPS``);
 (c) the quasi-steady pitch-rate and apparent-mass terms (``[model] pitch_rate_terms``): torsion zeta along the
-    V0 sweep, and the lag figures 6-7 again with them. When the installed model has no such option the section
-    says so and (c) is left out.
+    V0 sweep, and the lag figures 6-7 again with them.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["CHORD_SCALES", "RK4_STEPS", "chord_study", "rk4_study", "rk4_zeta_shift", "lock_number",
-           "pitch_rate_available", "pitch_rate_jobs", "section"]
+           "pitch_rate_jobs", "section"]
 
 CHORD_SCALES = (1.0, 1.25, 1.5, 1.75, 2.0)
 RK4_STEPS = (96, 128, 160, 200, 250, 300, 360)
@@ -123,18 +122,9 @@ def rk4_study(case, steps=RK4_STEPS, V_bar: float = 0.10):
 RK4_HEADER = "steps_per_rev,torsion_rk4,torsion_magnus,torsion_shift,torsion_shift_predicted,flap_shift,lag_shift"
 
 
-def pitch_rate_available() -> bool:
-    """Whether the installed model has the ``pitch_rate_terms`` option."""
-    from .model import ModelOptions
-
-    return "pitch_rate_terms" in getattr(ModelOptions, "__dataclass_fields__", {})
-
-
 def pitch_rate_jobs(V, precones) -> dict:
     """The stability jobs of (c) for ``blade_sim.paper``'s pool: Figs. 6 (untrimmed) and 7 (trimmed) with the
     pitch-rate terms, keys ("pr_fig6" / "pr_fig7", precone, V_bar)."""
-    if not pitch_rate_available():
-        return {}
     jobs = {}
     for b in precones:
         for vb in V:
@@ -241,9 +231,6 @@ def section(case, out: Path, V, precones, results: dict, sw: dict, quick: bool) 
       "integrator's, not the blade's. ![zeta_torsion_rk4](zeta_torsion_rk4.png)\n")
     # (c)
     w("### (c) Beyond the paper: the pitch-rate terms\n")
-    if not pitch_rate_available():
-        w("The installed model has no `[model] pitch_rate_terms` option: this part is left out.\n")
-        return L
     if not any(k[0] == "pr_fig6" for k in results):
         w("(not computed in this run)\n")
         return L

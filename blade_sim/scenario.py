@@ -16,6 +16,7 @@ from pathlib import Path
 from .blade import Blade, blade_from_dict, load_blade, resolve_blade_path
 from .constants import PAPER, TurbineConstants
 from .errors import InputError, read_toml
+from .integrators import METHODS
 from .model import Gust, Inputs, ModelOptions
 from .model.signals import signal
 
@@ -30,7 +31,7 @@ _SCHEMA = {
     "wind": {"shear_exponent", "shear_form", "hub_height"},
     "tower_shadow": {"amplitude", "half_width_deg"},
     "gusts": {"amplitude", "frequency_hz", "frequency_per_rev", "phase_deg", "direction"},
-    "simulation": {"revolutions", "duration_s", "output_per_rev", "output_dt", "max_substep_deg", "initial"},
+    "simulation": {"revolutions", "duration_s", "output_per_rev", "output_dt", "max_substep_deg", "initial", "method"},
 }
 
 
@@ -51,6 +52,7 @@ class Scenario:
     output_dt: float
     max_substep: float
     initial: str
+    method: str = "etd"
 
     @property
     def rotor_speed(self) -> float:
@@ -226,6 +228,7 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
         output_dt = T / rd.integer(sim, "simulation", "output_per_rev", 360, 1, 36000)
     max_sub = math.radians(rd.num(sim, "simulation", "max_substep_deg", 1.0, 0.0, 10.0, "deg", open_lo=True))
     initial = rd.choice(sim, "simulation", "initial", "periodic", ("periodic", "rest"))
+    method = rd.choice(sim, "simulation", "method", "etd", METHODS)
 
     options = ModelOptions(n_modes=n_modes, precone=blade.precone, x_A=x_A, hub_height=H, shear_form=shear_form,
                            shadow_amplitude=A, shadow_half_width=psi_w, gusts=tuple(gusts), damping=damping,
@@ -233,7 +236,7 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     inputs = Inputs(V0=V0, shear_exponent=alpha, inclination=incl, theta_GS=theta)
     return Scenario(name=name, source=source, text=text, blade=blade, turbine=turbine, options=options,
                     inputs=inputs, induced=induced, linear=linear, duration=duration, output_dt=output_dt,
-                    max_substep=max_sub, initial=initial)
+                    max_substep=max_sub, initial=initial, method=method)
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -3,11 +3,11 @@ fixed-step integrators of ``blade_sim.integrators``, for co-simulation steps and
 solve_ivp for reference runs.
 
 The step is split into equal substeps of at most ``max_substep`` (rad of azimuth, 1 deg by default). The method is
-ETDRK4 ("etd", the default, ``blade_sim.integrators``): it takes the structural oscillators exactly, so the 29.6/rev
-torsion is not damped numerically; the classical RK4 ("rk4") is the reference (at 1 deg it damps the torsion by
-0.007 in zeta).
-Inputs are held over a step (zero-order hold). Time: t in s, psi = psi0 + Omega t. The state is a plain float64 array [t, psi, q (6N)], saved
-and restored exactly. A run that diverges or is interrupted keeps what it computed (``SimulationResult.status``).
+ETDRK4 ("etd", the default, ``blade_sim.integrators``): it takes the structural oscillators exactly, so the
+29.6/rev torsion is not damped numerically; the classical RK4 ("rk4") is the reference (at 1 deg it damps the
+torsion by 0.007 in zeta). Inputs are held over a step (zero-order hold). Time: t in s, psi = psi0 + Omega t.
+The state is a plain float64 array [t, psi, q (6N)], saved and restored exactly. A run that diverges or is
+interrupted keeps what it computed (``SimulationResult.status``).
 """
 
 from __future__ import annotations
@@ -465,7 +465,8 @@ def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 
     start inputs (default the scenario's)."""
     model = build_model(scenario.blade, scenario.options, scenario.turbine, jit=jit)
     sim = Simulator(model, scenario.inputs if inputs is None else inputs, psi0=psi0, t0=t0, linear=scenario.linear,
-                    induced=scenario.induced if induced is None else induced, max_substep=scenario.max_substep)
+                    induced=scenario.induced if induced is None else induced, max_substep=scenario.max_substep,
+                    method=scenario.method)
     if scenario.initial == "periodic":
         ps = periodic_solution(model, sim.inputs, psi0=psi0, method=sim.method,
                                n_steps=max(360, int(round(2 * math.pi / scenario.max_substep))))

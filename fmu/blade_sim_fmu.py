@@ -212,7 +212,8 @@ class BladeSim(Fmi2Slave):
 
     author = "blade-sim"
     description = ("Aeroelastic flap-lag-torsion wind turbine blade (Mod-0), nonlinear Galerkin equations "
-                   "q' = Z + L q + N, RK4 with internal substeps; outputs tip deflections, root and hub loads, power")
+                   "q' = Z + L q + N, ETDRK4 with internal substeps; outputs tip deflections, root and hub loads, "
+                   "power")
     version = blade_sim.__version__
     default_experiment = DefaultExperiment(start_time=_DEFAULTS["experiment"]["start"],
                                            stop_time=_DEFAULTS["experiment"]["stop"],
@@ -241,7 +242,7 @@ class BladeSim(Fmi2Slave):
                 ("precone_deg", "deg", "precone beta_p (overrides the scenario)"),
                 ("shadow_amplitude", "1", "tower-shadow amplitude A of Eq. 35, 0..1 (overrides the scenario)"),
                 ("x_A_over_l", "1", "aerodynamic-centre offset / elastic length (overrides the scenario)"),
-                ("max_substep_deg", "deg", "largest internal RK4 step in azimuth"),
+                ("max_substep_deg", "deg", "largest internal integrator step in azimuth"),
                 ("azimuth_offset_deg", "deg", "azimuth at the start time (180 for the second blade)")):
             self._units[name] = unit
             self.register_variable(Real(name, description=descr, setter=self._param_setter(name), **par))

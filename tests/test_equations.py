@@ -148,18 +148,23 @@ def test_energy_of_the_structural_part_is_conserved():
         assert abs(q[n3:] @ (M * Nq)) < 1e-14 * max(1.0, np.abs(M * Nq).max())
     T = 2 * math.pi / PAPER.Omega
     drift = {}
+    for method in ("etd", "rk4"):
+        for linear in (True, False):
+            for deg in (1.0, 0.5):
+                sim = Simulator(m, Inputs(), q0=q0, linear=linear, max_substep=math.radians(deg), method=method)
+                e0 = energy(sim.q)
+                sim.step(3 * T)
+                drift[(method, linear, deg)] = abs(energy(sim.q) / e0 - 1)
+    print("\nrelative energy drift over 3 revolutions (method, linear, step deg):", drift)
     for linear in (True, False):
-        for deg in (1.0, 0.5):
-            sim = Simulator(m, Inputs(), q0=q0, linear=linear, max_substep=math.radians(deg))
-            e0 = energy(sim.q)
-            sim.step(3 * T)
-            drift[(linear, deg)] = abs(energy(sim.q) / e0 - 1)
-    print("\nrelative energy drift over 3 revolutions (linear, step deg):", drift)
-    for linear in (True, False):
-        assert drift[(linear, 0.5)] < 1e-3
-        # the drift is RK4's own error (its numerical damping of the 29.6/rev torsion mode dominates): it falls by
-        # 2^5 for half the step, so it is no physics
-        assert drift[(linear, 0.5)] < drift[(linear, 1.0)] / 16
+        assert drift[("rk4", linear, 0.5)] < 1e-3
+        # the classical RK4's drift is its own error (its numerical damping of the 29.6/rev torsion mode
+        # dominates): it falls by 2^5 for half the step, so it is no physics
+        assert drift[("rk4", linear, 0.5)] < drift[("rk4", linear, 1.0)] / 16
+    # ETD takes the linear structural part exactly (the energy to rounding) and the Coriolis terms to 4th order
+    assert drift[("etd", True, 1.0)] < 1e-11 and drift[("etd", True, 0.5)] < 1e-11
+    assert drift[("etd", False, 1.0)] < 1e-6
+    assert drift[("etd", False, 0.5)] < drift[("etd", False, 1.0)] / 16
 
 
 def test_jacobian_of_N_against_finite_differences():
@@ -181,10 +186,9 @@ def test_jacobian_of_N_against_finite_differences():
     np.testing.assert_allclose(m.N(0.2, -q, inp), m.N(0.2, q, inp), atol=1e-14)
 
 
-def test_rk4_convergence_order():
-    """Fourth order against a tight solve_ivp reference. The error is measured per mode in the oscillator norm
-    sqrt((omega_bar e_x)^2 + e_x'^2), whose size varies smoothly in time (a single component can pass zero).
-    The torsion mode (29.6/rev) dominates: at 1 deg steps omega h = 0.52 and its error is far above the others."""
+def _errors(method, steps):
+    """Per-mode errors after half a revolution against a tight solve_ivp reference, in the oscillator norm
+    sqrt((omega_bar e_x)^2 + e_x'^2), whose size varies smoothly in time (a single component can pass zero)."""
     m = mod0()
     inp = rated(m)
     T = 2 * math.pi / PAPER.Omega
@@ -192,18 +196,34 @@ def test_rk4_convergence_order():
     n3 = m.n_states // 2
     wbar = np.array([m.modes[d].frequencies[0] for d in ("flap", "lag", "torsion")]) / PAPER.Omega
     errs = []
-    steps = (0.5, 0.25, 0.125, 0.0625)
     for deg in steps:
-        sim = Simulator(m, inp, max_substep=math.radians(deg))
+        sim = Simulator(m, inp, max_substep=math.radians(deg), method=method)
         sim.step(0.5 * T)
         e = sim.q - ref
         errs.append(np.hypot(wbar * e[:n3], e[n3:]))
     errs = np.array(errs)
     order = np.log2(errs[:-1] / errs[1:])
-    print("\nRK4 errors (flap, lag, torsion) for steps", steps, "deg:\n", errs, "\norders:\n", order)
+    print(f"\n{method} errors (flap, lag, torsion) for steps", steps, "deg:\n", errs, "\norders:\n", order)
+    return errs, order
+
+
+def test_rk4_convergence_order():
+    """The classical RK4 (the reference method) is fourth order. The torsion mode (29.6/rev) dominates: at 1 deg
+    steps omega h = 0.52 and its error is far above the others."""
+    errs, order = _errors("rk4", (0.5, 0.25, 0.125, 0.0625))
     assert np.all(order < 4.4)
     assert np.all(order[:, 1:] > 3.8)  # lag and torsion: 4th order from 0.5 deg down
     assert order[-1, 0] > 3.8  # flap carries the torsion error through the aerodynamic coupling until it is small
+
+
+def test_etd_convergence_order():
+    """ETDRK4 is fourth order too, with the torsion error no longer dominant (its oscillator is exact): at 1 deg
+    every mode's error is below the classical RK4's torsion error at 0.25 deg."""
+    errs, order = _errors("etd", (4.0, 2.0, 1.0, 0.5))
+    assert np.all(order < 4.6)
+    assert np.all(order[1:] > 3.5)
+    rk4, _ = _errors("rk4", (0.25, 0.125))
+    assert errs[2].max() < rk4[0, 2]
 
 
 def test_aero_power_of_the_undeformed_blade_is_rigid_strip_theory():

@@ -7,7 +7,6 @@ import re
 import shutil
 import subprocess
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,11 +19,8 @@ from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  # noqa: E402
 
-from blade_sim.model import Inputs, build_model  # noqa: E402
+from blade_sim.model import Inputs  # noqa: E402
 from blade_sim.model.signals import OUTPUT_NAMES  # noqa: E402
-from blade_sim.periodic import periodic_solution  # noqa: E402
-from blade_sim.scenario import scenario_from_dict  # noqa: E402
-from blade_sim.simulate import Simulator  # noqa: E402
 
 
 def _instance(fmu, name, msgs):
@@ -60,16 +56,10 @@ def test_valid_and_model_structure(bladesim_fmu):
 
 
 def direct_simulator():
-    sc = scenario_from_dict({"blade": "builtin:mod0"}, "direct")
-    b = sc.blade.with_(precone=math.radians(7))
-    opts = replace(sc.options, precone=math.radians(7), shadow_amplitude=0.3, x_A=0.001 * b.length)
-    m = build_model(b, opts, sc.turbine)
-    sim = Simulator(m, Inputs(V0=0.1 * 4 * math.pi / 3 * 19.0), induced="initial")  # as the FMU by default
-    ps = periodic_solution(m, sim.inputs, n_steps=360)
-    st = sim.get_state()
-    st[2:] = ps.q0
-    sim.set_state(st)
-    return sim
+    """The FMU's simulator at its default parameters, built directly (fmu.defaults: the FMU's one route)."""
+    from fmu.defaults import default_simulator
+
+    return default_simulator()
 
 
 @pytest.mark.parametrize("use_numba", [True, False])

@@ -73,29 +73,29 @@ from .jit import kernel, span, total
 from .kinematics import elastic_velocity, field_acceleration, pitch_rate, section_motion
 from .signals import Input
 
-__all__ = ["rhs", "rhs_jac", "stiff_part", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup",
+__all__ = ["rhs", "rhs_into", "rhs_jac", "stiff_part", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup",
            "apparent_mass", "mass_matrix"]
 
 
 @kernel
-def structural_forces(x, xd, c2t, s2t, ax, ay, az, nl, kd):
-    """Generalized structural, inertial, gravity and hub forces (3N,) from the precomputed matrices (S1-S3, I1-I2,
-    G1, H1, D1, and C1-C2 times nl); c2t, s2t: cos, sin of 2 theta_GS; ax, ay, az: ``field_acceleration``."""
-    n3 = x.shape[0]
-    F = np.empty(n3)
+def structural_forces(q, c2t, s2t, ax, ay, az, nl, kd, F):
+    """Generalized structural, inertial, gravity and hub forces at the state q = [x, x'] into F[:, 0] (3N) from the
+    precomputed matrices (S1-S3, I1-I2, G1, H1, D1, and C1-C2 times nl); c2t, s2t: cos, sin of 2 theta_GS;
+    ax, ay, az: ``field_acceleration``. (No allocation here or in ``aero_forces_into``: compiled, an allocation
+    between two uses of the kernel data costs a reference count of each of its arrays per call.)"""
+    n3 = q.shape[0] // 2
     cm = c2t - 1.0
     for i in range(n3):
         acc = kd.F0[i] + c2t * kd.Fc[i] + s2t * kd.Fs[i] + ay * kd.Fay[i] + az * kd.Faz[i]
         for j in range(n3):
-            acc -= (kd.K0[i, j] + cm * kd.Kc[i, j] + s2t * kd.Ks[i, j] + ax * kd.KT[i, j]) * x[j] \
-                + kd.G[i, j] * xd[j]
+            acc -= (kd.K0[i, j] + cm * kd.Kc[i, j] + s2t * kd.Ks[i, j] + ax * kd.KT[i, j]) * q[j] \
+                + kd.G[i, j] * q[n3 + j]
             if nl != 0.0:
                 cj = 0.0
                 for k in range(n3):
-                    cj += kd.Ccor[i, j, k] * xd[k]
-                acc += nl * cj * x[j]
-        F[i] = acc
-    return F
+                    cj += kd.Ccor[i, j, k] * q[n3 + k]
+                acc += nl * cj * q[j]
+        F[i, 0] = acc
 
 
 @kernel
@@ -155,9 +155,16 @@ def _project(F, k, py, pz, qx, p, kd):
 
 @kernel
 def aero_forces(psi, q, u, nl, kd):
-    """The generalized aerodynamic forces (3N,) at q: the strip loads (A1-A2) projected on the modes."""
-    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
+    """The generalized aerodynamic forces (3N,) at q: the strip loads (A1-A3) projected on the modes."""
     F = np.zeros((q.shape[0] // 2, 1))
+    aero_forces_into(psi, q, u, nl, kd, F, 0)
+    return F[:, 0]
+
+
+@kernel
+def aero_forces_into(psi, q, u, nl, kd, F, k):
+    """``aero_forces`` added into F[:, k]."""
+    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
     for p in span(kd.xa.shape[0]):
         a = section_aero(section_motion(q, p, kd), p, kd, setup)
         py, pz, qx = strip(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], nl)
@@ -167,8 +174,7 @@ def aero_forces(psi, q, u, nl, kd):
             py = py + ry
             pz = pz + rz
             qx = qx + rx
-        _project(F, 0, py, pz, qx, p, kd)
-    return F[:, 0]
+        _project(F, k, py, pz, qx, p, kd)
 
 
 @kernel
@@ -313,43 +319,53 @@ def _mass_inverse(u, kd):
 
 
 @kernel
-def _rate(q, F, Minv):
-    """q' = [x', M^-1 F] of the state q = [x, x'] and the generalized forces F (M diagonal: Minv its inverse)."""
+def _rate(q, F, Minv, out):
+    """q' = [x', M^-1 F] into out, of the state q = [x, x'] and the generalized forces F[:, 0] (M diagonal: Minv its
+    inverse)."""
     n3 = F.shape[0]
-    out = np.empty(2 * n3)
     for i in range(n3):
         out[i] = q[n3 + i]
-        out[n3 + i] = Minv[i] * F[i]
-    return out
+        out[n3 + i] = Minv[i] * F[i, 0]
 
 
 @kernel
-def _rate_full(q, F, Mi):
+def _rate_full(q, F, Mi, out):
     """``_rate`` with the full inverse mass matrix Mi (3N, 3N) (the pitch-rate model, A4)."""
     n3 = F.shape[0]
-    out = np.empty(2 * n3)
     for i in range(n3):
         out[i] = q[n3 + i]
         acc = 0.0
         for j in range(n3):
-            acc += Mi[i, j] * F[j]
+            acc += Mi[i, j] * F[j, 0]
         out[n3 + i] = acc
-    return out
 
 
 @kernel
 def rhs(psi, q, u, nl, kd):
     """q' = F(x, x', psi) for the state q and the input vector u (``Input``); ``nl`` = 1.0 keeps the quadratic
     terms, 0.0 drops them (the linear system)."""
-    n3 = q.shape[0] // 2
+    out = np.empty(q.shape[0])
+    rhs_into(psi, q, u, nl, kd, np.empty((q.shape[0] // 2, 2)), out)
+    return out
+
+
+@kernel
+def rhs_into(psi, q, u, nl, kd, F, out):
+    """``rhs`` into out, with F (3N, 2) as work space (the structural and the aerodynamic forces): no allocation
+    (the integrators' inner loop), but for the pitch-rate model's mass matrix."""
     c2t, s2t = _pitch(u)
     ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
-    F = structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
+    structural_forces(q, c2t, s2t, ax, ay, az, nl, kd, F)
     if kd.aero:
-        F = F + aero_forces(psi, q, u, nl, kd)
+        for i in range(F.shape[0]):
+            F[i, 1] = 0.0
+        aero_forces_into(psi, q, u, nl, kd, F, 1)
+        for i in range(F.shape[0]):
+            F[i, 0] += F[i, 1]
     if kd.pitch_rate:
-        return _rate_full(q, F, _mass_inverse(u, kd))
-    return _rate(q, F, kd.Minv)
+        _rate_full(q, F, _mass_inverse(u, kd), out)
+    else:
+        _rate(q, F, kd.Minv, out)
 
 
 @kernel
@@ -360,17 +376,21 @@ def rhs_jac(psi, q, u, nl, kd, J):
     n3 = n // 2
     c2t, s2t = _pitch(u)
     ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
-    F = structural_forces(q[:n3], q[n3:], c2t, s2t, ax, ay, az, nl, kd)
+    F = np.empty((n3, 1))
+    structural_forces(q, c2t, s2t, ax, ay, az, nl, kd, F)
     Ja = np.zeros((n3, n))
     structural_jacobian(q[:n3], q[n3:], c2t, s2t, ax, nl, kd, Ja)
     if kd.aero:
-        F = F + aero_jacobian(psi, q, u, nl, kd, Ja)
+        F[:, 0] += aero_jacobian(psi, q, u, nl, kd, Ja)
+    out = np.empty(n)
     if kd.pitch_rate:
         Mi = _mass_inverse(u, kd)
         _rate_jacobian_full(Ja, Mi, J)
-        return _rate_full(q, F, Mi)
-    _rate_jacobian(Ja, kd.Minv, J)
-    return _rate(q, F, kd.Minv)
+        _rate_full(q, F, Mi, out)
+    else:
+        _rate_jacobian(Ja, kd.Minv, J)
+        _rate(q, F, kd.Minv, out)
+    return out
 
 
 @kernel
