@@ -53,8 +53,8 @@ DOF, the cubic tension terms (u in the centrifugal tension, w sin bp), rotary in
 times bending), drag in the flap force, aerodynamic axial forces, unsteady (C(k) < 1, dynamic inflow) aerodynamics
 and, in the paper's model, the pitch-rate and apparent-mass terms (A3, A4); in A3-A4 the blade frame's spin Omega
 sin(bp) about e_x, the rotation of the section by bending and the non-acceleration parts of the rate of change of
-the normal velocity (``blade_sim.model.aero``); the tension-centre offset x_II (Eqs. 2, 3, 5; it enters only the
-moment-curvature root moments of the outputs).
+the normal velocity (``blade_sim.model.aero``); the tension-centre offset x_II (Eqs. 2, 3, 5): the blade loader
+refuses a nonzero x_II (``blade_sim.blade``), so the equations hold as written.
 
 Every term of F is at most quadratic in q and the mass matrix does not depend on q, so q' is an exact quadratic
 polynomial: Z = q'(0), L q = (q'(q) - q'(-q))/2 and the Jacobian of N follows by exact central differences
