@@ -73,8 +73,8 @@ from .jit import kernel, span, total
 from .kinematics import elastic_velocity, field_acceleration, pitch_rate, section_motion
 from .signals import Input
 
-__all__ = ["rhs", "rhs_into", "rhs_jac", "stiff_part", "aero_forces", "aero_jacobian", "section_aero", "section_loads_setup",
-           "apparent_mass", "mass_matrix"]
+__all__ = ["rhs", "rhs_into", "rhs_jac", "stiff_part", "aero_forces", "aero_forces_into", "aero_jacobian",
+           "section_aero", "section_loads_setup", "apparent_mass", "mass_matrix"]
 
 
 @kernel
