@@ -31,6 +31,11 @@ except ImportError:  # pragma: no cover
 _rhs = K.rhs
 _aero = K.aero_forces
 _struct = K.structural_forces
+# the forms without allocation that the integrator's loop calls since 154d6e5, where this checkout has them
+_rhs_into = getattr(K, "rhs_into", None)
+_aero_into = getattr(K, "aero_forces_into", None)
+_STRUCT_INTO = _struct.py_func.__code__.co_varnames[0] == "q"  # structural_forces(q, ..., kd, F)
+_MV5 = _mv is not None and _mv.py_func.__code__.co_argcount == 5  # _mv(A, x, y, i0, j0): a block of rows/columns
 _setup = K.section_loads_setup
 _section_aero = K.section_aero
 _pitch = K._pitch
@@ -45,6 +50,46 @@ def loop_rhs(n, q, u, kd, nl):
     for i in range(n):
         q[0] += 1e-15
         s += _rhs(0.1 + 1e-9 * i, q, u, nl, kd)[0]
+    return s
+
+
+@numba.njit
+def loop_rhs_into(n, q, u, kd, nl):
+    """rhs_into with its work space, as the integrator calls it (no allocation)."""
+    s = 0.0
+    F = np.empty((q.shape[0] // 2, 2))
+    out = np.empty(q.shape[0])
+    for i in range(n):
+        q[0] += 1e-15
+        _rhs_into(0.1 + 1e-9 * i, q, u, nl, kd, F, out)
+        s += out[-1]
+    return s
+
+
+@numba.njit
+def loop_aero_into(n, q, u, kd, nl):
+    s = 0.0
+    F = np.empty((q.shape[0] // 2, 1))
+    for i in range(n):
+        q[0] += 1e-15
+        for j in range(F.shape[0]):
+            F[j, 0] = 0.0
+        _aero_into(0.1 + 1e-9 * i, q, u, nl, kd, F, 0)
+        s += F[0, 0]
+    return s
+
+
+@numba.njit
+def loop_struct_into(n, q, u, kd, nl):
+    """structural_forces(q, ..., F) with its field acceleration and pitch terms, as rhs_into calls it."""
+    s = 0.0
+    F = np.empty((q.shape[0] // 2, 2))
+    c2t, s2t = _pitch(u)
+    for i in range(n):
+        q[0] += 1e-15
+        ax, ay, az = field_acceleration(0.1 + 1e-9 * i, u, kd.gravity, kd.Omega, kd.length, kd.precone)
+        _struct(q, c2t, s2t, ax, ay, az, nl, kd, F)
+        s += F[0, 0]
     return s
 
 
@@ -119,7 +164,19 @@ def loop_alloc(n, m):
     return s
 
 
-if _mv is not None:
+if _MV5:
+    @numba.njit
+    def loop_mv(n, A, x, i0, j0):
+        """n products of the integrator's ``_mv`` on rows i0.. and columns j0.. (alternating two vectors)."""
+        y = x.copy()
+        z = x.copy()
+        for i in range(n):
+            if i % 2 == 0:
+                _mv(A, z, y, i0, j0)
+            else:
+                _mv(A, y, z, i0, j0)
+        return z[0] + y[0]
+elif _mv is not None:
     @numba.njit
     def loop_mv(n, A, x):
         """n matrix-vector products y = A x of the integrator's ``_mv`` (alternating between two vectors)."""
@@ -147,7 +204,8 @@ def per_call(f, n, *args, repeats=3):
 
 
 def profile(sim, n: int = 200_000) -> dict[str, float | None]:
-    """Seconds per call of each part for the simulator's model, state and inputs: rhs, aero_forces,
+    """Seconds per call of each part for the simulator's model, state and inputs: rhs (rhs_into where the checkout
+    has it, as the integrator calls it), aero_forces (aero_forces_into),
     structural_forces (with field_acceleration), the aerodynamic points' section_motion, section_motion +
     section_aero, + strip, one small allocation, one matrix-vector product of the state's size, rhs without
     aerodynamics; None where a kernel has another signature in this checkout."""
@@ -156,15 +214,24 @@ def profile(sim, n: int = 200_000) -> dict[str, float | None]:
     kd = sim.model.data
     out: dict[str, float | None] = {}
     a = (q, u, kd, 1.0)
-    cases = {"rhs": (loop_rhs, a), "aero_forces": (loop_aero, a), "structural_forces": (loop_struct, a),
+    cases = {"rhs": (loop_rhs_into if _rhs_into is not None else loop_rhs, a),
+             "aero_forces": (loop_aero_into if _aero_into is not None else loop_aero, a),
+             "structural_forces": (loop_struct_into if _STRUCT_INTO else loop_struct, a),
              "section_motion (all points)": (loop_motion, a), "+ section_aero (all points)": (loop_section, a),
              "+ strip (all points)": (loop_strip, a), "allocation": (loop_alloc, (q.shape[0] // 2,))}
     if hasattr(kd, "_replace") and hasattr(kd, "aero"):  # the right-hand side without aerodynamics
-        cases["rhs without aerodynamics"] = (loop_rhs, (q, u, kd._replace(aero=False), 1.0))
+        cases["rhs without aerodynamics"] = (loop_rhs_into if _rhs_into is not None else loop_rhs,
+                                             (q, u, kd._replace(aero=False), 1.0))
     if loop_mv is not None:
         A = np.ascontiguousarray(sim._expo[3]) if getattr(sim, "_expo", np.empty(0)).shape[0] > 3 else \
             np.eye(q.shape[0])
-        cases["matrix-vector product"] = (loop_mv, (A, q.copy()))
+        if _MV5:  # the integrator's 13 products: 3 full, 6 on the right half of the columns, 4 on the lower rows
+            h3 = q.shape[0] // 2
+            cases["matrix-vector product"] = (loop_mv, (A, q.copy(), 0, 0))
+            cases["matrix-vector product, half the columns"] = (loop_mv, (A, q.copy(), 0, h3))
+            cases["matrix-vector product, half the rows"] = (loop_mv, (A, q.copy(), h3, 0))
+        else:
+            cases["matrix-vector product"] = (loop_mv, (A, q.copy()))
     for name, (f, args) in cases.items():
         try:
             out[name] = per_call(f, n, *args)

@@ -21,21 +21,21 @@ the simulator's speed at least 767x real time for N = 1 (the RK4's of the commit
    the aerodynamics (the kernel data's switch) splits it, in place, into the 4 aerodynamic force evaluations, the
    rest of the 4 right-hand sides (timed alone without aerodynamics) and the integrator's own work (stage sums,
    update, divergence check; for ETD also 13 6 x 6 matrix-vector products: 4 for the remainder g = q' - L0 q, 9 for
-   the stages and the update); compiled loops around each kernel alone (rhs, aero_forces, structural_forces, the
-   parts of the aerodynamic quadrature, one small allocation, one matrix-vector product) split a right-hand side
-   and the quadrature further (within about +-20 % of their cost in place).
+   the stages and the update, 10 of them on half the matrix since 154d6e5); compiled loops around each kernel
+   alone (rhs, aero_forces, structural_forces, the parts of the aerodynamic quadrature, one small allocation, the
+   matrix-vector products) split a right-hand side and the quadrature further.
 
-   What it showed (December 2026, HEAD 24b09ab, a loaded 2-core machine: the shares moved by several points from
-   run to run; the run prints today's): the aerodynamic forces take a half to two thirds of an ETD step, the rest
-   of the right-hand sides (structural forces, the trigonometry of the pitch and the field acceleration, the small
-   result arrays, q' = [x', M^-1 F]) about 30 %, the integrator's own work 5-15 % (the 13 matrix-vector products
-   about 5 %, the stage sums and copies the rest); RK4's own work is a few per cent, so an ETD step costs about 10 %
-   more than an RK4 step (N = 3: about 25 %, the products growing as n^2). In the quadrature (20 points) the strip
-   loads and the projection of the loads on the modes take 40-50 % each, the section kinematics and air velocity
-   about a tenth. So the 2000x target (a step in about 2.1 us) needs the right-hand side about 3x cheaper (0.5 us,
-   some 20 ns a point for the whole quadrature, against about 50 now); the integrator's own work, 0.5-1 us, would
-   then be a quarter to half of the step and the next thing to take (its stage loops and copies first, the
-   products second).
+   What it showed (December 2026, on a loaded 2-core machine, where the shares moved by several points from run to
+   run; the run prints today's), at 24b09ab and again at 2211e65 (after the allocation-free inner loop of 154d6e5):
+   the aerodynamic forces take 50-65 % of an ETD step, the rest of the four right-hand sides (all but the
+   aerodynamics, in place) 30-40 %, the integrator's own work 4-16 % (ETD 0.3-0.7 us a step more than RK4 for
+   N = 1, 5-15 %; N = 3: 15-30 %, its products growing as n^2). The loops around one kernel alone do not add up to
+   the whole: structural_forces alone (0.1-0.3 us) is far cheaper than the 0.4-0.55 us of a right-hand side without
+   aerodynamics in place (in a loop of its own parts of it are loop-invariant), so read them as the cost of the
+   arithmetic, not of the kernel in place. In the quadrature (20 points, 45-55 ns a point) the strip loads and the
+   projection of the loads on the modes take 40-50 % each, the section kinematics and air velocity about a tenth.
+   So the 2000x target (a step in about 2.1 us) needs the right-hand side about 3x cheaper (0.5 us, against about
+   0.8-0.9 us of aerodynamics and 0.4-0.55 us of the rest now), not the integrator.
 
 Run: python benchmarks/bench_integrator.py [--quick] [--revs 100] [--repeats 5] [--no-profile]
                                            [--json PATH | --no-json]
@@ -236,6 +236,10 @@ def where_the_time_goes(rep, calls: int) -> None:
                    None if v is None else 1e9 * v, "ns")
     e, e0, r, r0 = st[("etd", True)], st[("etd", False)], st[("rk4", True)], st[("rk4", False)]
     h0, mv = p.get("rhs without aerodynamics"), p.get("matrix-vector product")
+    mv_c, mv_r = p.get("matrix-vector product, half the columns"), p.get("matrix-vector product, half the rows")
+    mvs = None
+    if mv is not None:  # the 13 products of a step: all full before 154d6e5, then 3 full, 6 + 4 on half the matrix
+        mvs = 3 * mv + 6 * mv_c + 4 * mv_r if None not in (mv_c, mv_r) else 13 * mv
     if None in (e, e0, r, r0, h0):
         print("   (a figure is missing in this checkout: no split)")
         return
@@ -253,13 +257,13 @@ def where_the_time_goes(rep, calls: int) -> None:
         line("  4 x the rest of a right-hand side (structure, arrays)", 4 * h0, full)
         line("  the integrator's own work (stages, update, checks)", own, full)
         if m == "ETD" and mv is not None:
-            line("    of it 13 matrix-vector products (6 x 6)", 13 * mv, full)
+            line("    13 matrix-vector products (6 x 6), timed alone", mvs, full)
         rep.figure(f"profile N = 1: {m} step share, aerodynamics", 100 * (full - bare) / full, "%", None)
         rep.figure(f"profile N = 1: {m} step share, rest of the right-hand sides", 100 * 4 * h0 / full, "%", None)
         rep.figure(f"profile N = 1: {m} step share, integrator", 100 * own / full, "%", None)
     rhs, a, s = p.get("rhs"), p.get("aero_forces"), p.get("structural_forces")
     if None not in (rhs, a, s):
-        print("   one right-hand side (loops around each kernel alone: within +-20 % of their cost in place):")
+        print("   one right-hand side (loops around each kernel alone: their arithmetic, not their cost in place):")
         line("one right-hand side", rhs, rhs, "   (target ~500 ns)")
         line("  aero_forces", a, rhs)
         line("  structural_forces (+ field acceleration)", s, rhs)
