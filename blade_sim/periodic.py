@@ -35,7 +35,7 @@ MAGNUS_STEPS = 32  # default Magnus steps per revolution (see floquet_pair)
 class PeriodicSolution:
     """q0: initial state of the periodic solution at psi0; Phi: monodromy matrix of the linear system;
     multipliers: its eigenvalues; residual: |q(psi0 + 2 pi) - q0| of the periodic solution integrated once more;
-    trace_integral: int tr L over the revolution (Liouville check; nan unless asked); n_steps: RK4 steps; psi0: start
+    trace_integral: int tr L over the revolution (Liouville check; nan unless asked); n_steps: steps; psi0: start
     azimuth."""
 
     q0: np.ndarray
@@ -95,8 +95,8 @@ def periodic_solution(model: BladeModel, inputs: Inputs, psi0: float = 0.0, n_st
         qe, ok_j = rev(e)
         ok = ok and ok_j
         Phi[:, j] = (qe - qp) / eps
-    if not ok:  # a growing linear system: the RK4 fundamental matrix directly (no divergence check; Lawson's
-        # differs from it by the step error, ~1e-8 at 1 deg)
+    if not ok:  # a growing linear system: the RK4 fundamental matrix directly (no divergence check; the ETD
+        # start differs from it by the step error, ~1e-7 at 1 deg)
         F = fundamental(model, inputs, psi0=psi0, n_steps=n_steps)
         Phi, qp = F.Phi, F.q_end
     lam, q0 = _eq29(Phi, qp, min_distance)
