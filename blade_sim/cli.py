@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 
 from .errors import InputError, NumericalError
@@ -98,7 +99,7 @@ def cmd_simulate(args) -> int:
 
         plot_response(res, Om, args.plot)
         print(f"wrote {args.plot}")
-    return 130 if res.interrupted else 0
+    return _exit_code(res)
 
 
 def cmd_stability(args) -> int:
@@ -198,12 +199,16 @@ def cmd_run(args) -> int:
         f = out / f"{sc.name}.rrd"
         sinks.append(RerunSink(str(f), spawn=args.spawn, connect=args.connect))
         files.append(f)
-    if not args.no_mcap:
-        from viewers.mcap_sink import McapSink
+    if not args.no_mcap or args.foxglove is not None:
+        from viewers.mcap_sink import LAYOUT, McapSink
 
-        f = out / f"{sc.name}.mcap"
-        sinks.append(McapSink(str(f)))
-        files.append(f)
+        f = None if args.no_mcap else out / f"{sc.name}.mcap"
+        sinks.append(McapSink(f, serve=args.foxglove))
+        if f is not None:
+            files += [f, Path(shutil.copyfile(LAYOUT, out / LAYOUT.name))]
+        if args.foxglove is not None:
+            print(f"blade-sim: serving to Foxglove at ws://localhost:{args.foxglove} (Open connection, Foxglove "
+                  "WebSocket)", file=sys.stderr)
     T = 2 * math.pi / sc.turbine.Omega
     res = simulate_scenario(sc, None if args.revs is None else args.revs * T, sinks=tuple(sinks))
     csv = out / f"{sc.name}_outputs.csv"
@@ -224,7 +229,24 @@ def cmd_run(args) -> int:
     summary += [f"wrote {f}" for f in [*files, csv]]
     (out / f"{sc.name}_summary.txt").write_text("\n".join(summary) + "\n")
     print("\n".join(summary))
-    return 130 if res.interrupted else 0
+    return _exit_code(res)
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a TCP port in [1, 65535], got {text!r}")
+    return port
+
+
+def _exit_code(res) -> int:
+    """0 for a finished run; 128 + the signal's number (130 Ctrl-C, 143 SIGTERM) for an interrupted one."""
+    if not res.interrupted:
+        return 0
+    return 143 if "SIGTERM" in res.message else 130
 
 
 def _lift_range(sc):
@@ -329,6 +351,8 @@ def _register_layers(sub) -> None:
     r.add_argument("--no-mcap", action="store_true", help="no MCAP log")
     r.add_argument("--spawn", action="store_true", help="also stream to a rerun viewer it spawns")
     r.add_argument("--connect", metavar="URL", default=None, help="also stream to a running rerun viewer")
+    r.add_argument("--foxglove", metavar="PORT", type=_port, nargs="?", const=8765, default=None,
+                   help="also stream live to the Foxglove app over WebSocket on PORT (default 8765)")
     r.set_defaults(func=cmd_run)
     register_viewers(sub)
 

@@ -478,11 +478,13 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
                       sinks: tuple = ()) -> SimulationResult:
     """Run a scenario (its duration, or ``duration`` s) and return the recorded outputs.
 
-    The run advances one revolution at a time with a progress bar; Ctrl-C or a divergence stops it and the result
-    holds what was done (``status``, ``message``). ``sinks`` (``blade_sim.sinks.Sink``) receive every sample, a
-    revolution per batch, and are closed at the end, also after an interruption.
+    The run advances one revolution at a time with a progress bar; a divergence, or Ctrl-C or SIGTERM (at the end
+    of the revolution, ``blade_sim.stop``), stops it and the result holds what was done (``status``, ``message``).
+    ``sinks`` (``blade_sim.sinks.Sink``) receive every sample, a revolution per batch, and are closed at the end,
+    also after an interruption.
     """
     from .sinks import run_info
+    from .stop import stop_on_signals
 
     sim = simulator_for(scenario)
     if sinks:
@@ -505,26 +507,30 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
         ts.append(b.t[1:] if first else b.t)
         vals.append(b.outputs[1:] if first else b.outputs)
 
-    try:
-        first = True
-        while done < n_total:
-            k = min(per_chunk, n_total - done)
-            try:
-                b = sim.record(k * dt, dt, first=first)
-            except SimulationDiverged as e:
-                keep(e.batch, first)
-                status, message = -1, str(e)
-                break
-            keep(b, first)
-            first = False
-            done += k
-            bar.update(done)
-    except KeyboardInterrupt:
-        status, message = 1, "interrupted"
-    finally:
-        bar.close()
-        for s in sinks:
-            s.close()
+    with stop_on_signals() as stop:
+        try:
+            first = True
+            while done < n_total:
+                if stop:
+                    status, message = 1, f"interrupted by {stop.signal}"
+                    break
+                k = min(per_chunk, n_total - done)
+                try:
+                    b = sim.record(k * dt, dt, first=first)
+                except SimulationDiverged as e:
+                    keep(e.batch, first)
+                    status, message = -1, str(e)
+                    break
+                keep(b, first)
+                first = False
+                done += k
+                bar.update(done)
+        except KeyboardInterrupt:
+            status, message = 1, "interrupted"
+        finally:
+            bar.close()
+            for s in sinks:
+                s.close()
     m = sim.model
     return SimulationResult(t=np.concatenate(ts), values=np.concatenate(vals), names=OUTPUT_NAMES,
                             units=OUTPUT_UNITS, moment_scale=m.turbine.M_b * m.Omega**2 * m.blade.length**2,

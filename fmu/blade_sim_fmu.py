@@ -30,7 +30,7 @@ import warnings
 from pathlib import Path
 from xml.etree.ElementTree import SubElement
 
-_PACKAGES = ("blade_sim", "viewers", "mcap")  # the packages this FMU carries in its resources
+_PACKAGES = ("blade_sim", "viewers")  # the packages this FMU carries in its resources
 _FIXED_MTIME = 946684800  # 2000-01-01: the file times of the cached copy do not depend on when it was made
 
 
@@ -385,15 +385,9 @@ class BladeSim(Fmi2Slave):
     # --- recording through blade_sim's Sink interface (the MCAP sink of viewers/, carried in the resources) ---
     def _open_recording(self, sc, model):
         from blade_sim.sinks import run_info
-
-        try:
-            import zstandard  # noqa: F401
-            compression = "zstd"
-        except ImportError:  # a host without it still records, uncompressed
-            compression = "none"
         from viewers.mcap_sink import McapSink
 
-        self._sink = McapSink(str(self.recording), compression=compression)
+        self._sink = McapSink(str(self.recording))
         self._sink.open(run_info(sc, model))
         self._rows = [self._row()]
 

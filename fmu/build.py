@@ -21,7 +21,6 @@ DEFAULTS_FILE = Path(__file__).with_name("defaults.toml")  # the slave's start v
 
 def build_fmu(dest: str | Path = "BladeSim.fmu") -> Path:
     """Write the FMU to ``dest`` (a .fmu file name or a folder) and return its path."""
-    import mcap
     from pythonfmu.builder import FmuBuilder
 
     import blade_sim
@@ -36,11 +35,10 @@ def build_fmu(dest: str | Path = "BladeSim.fmu") -> Path:
         # a clean copy of the package: no caches, no compiled files
         ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
         # blade_sim, and for the optional recording parameter the MCAP sink (viewers/, only its MCAP modules are
-        # used) and the pure-Python mcap package
-        clean = [Path(tmp) / "blade_sim", Path(tmp) / "viewers", Path(tmp) / "mcap"]
+        # used; its writer, foxglove-sdk, is compiled: the host's Python has it, as it has numpy)
+        clean = [Path(tmp) / "blade_sim", Path(tmp) / "viewers"]
         shutil.copytree(pkg, clean[0], ignore=ignore)
         shutil.copytree(Path(viewers.__file__).parent, clean[1], ignore=ignore)
-        shutil.copytree(Path(mcap.__file__).parent, clean[2], ignore=ignore)
         out = FmuBuilder.build_FMU(SLAVE, dest=dest, project_files=[*clean, DEFAULTS_FILE],
                                    canGetAndSetFMUstate=True)
     return Path(out)

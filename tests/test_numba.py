@@ -1,16 +1,14 @@
 """The compiled code against plain Python, checked once.
 
 A fresh interpreter with numba hidden (as on a host without it: ``blade_sim.model.BACKEND == "python"``, every
-kernel its plain function, the MCAP sink on its numpy versions) computes from the same data what this process
-computes compiled (``cases``): the right-hand side, its exact Jacobian (``rhs_jac``), the outputs, the periodic start
-and simulator steps of the default scenario, the matrix exponential of the Magnus steps, and an MCAP recording of the
-same sample batches. The numbers agree to about 1e-12; the plain Jacobian and exponential meet the references of the
-compiled ones (test_equations.py, test_stability.py) at the same tolerances.
+kernel its plain function) computes from the same data what this process computes compiled (``cases``): the
+right-hand side, its exact Jacobian (``rhs_jac``), the outputs, the periodic start and simulator steps of the
+default scenario and the matrix exponential. The numbers agree to about 1e-12; the plain Jacobian and exponential
+meet the references of the compiled ones (test_equations.py, test_stability.py) at the same tolerances.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import pickle
 import subprocess
@@ -32,11 +30,9 @@ sys.modules["numba"] = None
 sys.path.insert(0, {here!r})
 import test_numba
 import blade_sim.model
-import viewers.mcap_sink
 with open({data!r}, "rb") as f:
-    res = test_numba.cases(pickle.load(f), {mcap!r})
+    res = test_numba.cases(pickle.load(f))
 res["backend"] = blade_sim.model.BACKEND
-res["sink compiled"] = (viewers.mcap_sink._encode_block_jit, viewers.mcap_sink._index_records_jit)
 with open({out!r}, "wb") as f:
     pickle.dump(res, f)
 """
@@ -60,14 +56,12 @@ def rated(model, **kw):
     return replace(Inputs(V0=V, nu=model.induced(V, 0.0)), **kw)
 
 
-def cases(data: dict, mcap_path: str) -> dict:
+def cases(data: dict) -> dict:
     """Everything compared, from the data this process hands the plain interpreter: {case: values}."""
     from blade_sim.integrators import expm
     from blade_sim.model.kernel import rhs_jac
     from blade_sim.scenario import load_scenario
     from blade_sim.simulate import simulator_for
-    from blade_sim.sinks import SampleBatch
-    from viewers.mcap_sink import McapSink
 
     res = {}
     m = mod0(2)
@@ -88,38 +82,15 @@ def cases(data: dict, mcap_path: str) -> dict:
     b = sim.record(50 * T / 360, 5 * T / 360)  # 1 deg substeps, a sample every 5
     res["record"] = (b.outputs, b.states)
     res["expm"] = [expm(M) for M in data["expm"]]
-    sink = McapSink(mcap_path)
-    sink.open(data["info"])
-    for batch in data["batches"]:
-        sink.write(SampleBatch(*batch))
-    sink.close()
-    res["mcap"] = _messages(mcap_path)
     return res
-
-
-def _messages(path):
-    from mcap.reader import make_reader
-
-    with open(path, "rb") as f:
-        return [(c.topic, msg.log_time, msg.data) for _, c, msg in make_reader(f).iter_messages()]
-
-
-def _scene_points(data):
-    return [[p["x"], p["y"], p["z"]] for p in json.loads(data)["entities"][0]["lines"][0]["points"]]
 
 
 def test_compiled_and_plain_python_agree(tmp_path):
     pytest.importorskip("numba")
-    pytest.importorskip("mcap")
     import scipy.linalg
-    from test_mcap import FIELDS, _check_message_indexes, _concat, assert_same
     from test_stability import expm_test_matrices
 
     from blade_sim.model.kernel import rhs
-    from blade_sim.scenario import load_scenario
-    from blade_sim.simulate import simulate_scenario
-    from blade_sim.sinks import MemorySink
-    from viewers.mcap_reader import read_recording
 
     rng = np.random.default_rng(1)
     data = {"rhs": [(psi, 0.02 * rng.normal(size=12)) for psi in (0.05, 1.0, 4.0)], "rhs_jac": []}
@@ -129,20 +100,15 @@ def test_compiled_and_plain_python_agree(tmp_path):
             q = 0.02 * rng.normal(size=6 * n_modes)
             data["rhs_jac"] += [(n_modes, psi, q, nl) for nl in (0.0, 1.0)]
     data["expm"] = expm_test_matrices()
-    mem = MemorySink()
-    simulate_scenario(load_scenario(DEFAULT), duration=3.0, progress=False, sinks=(mem,))
-    data["info"] = mem.info
-    data["batches"] = [tuple(getattr(b, f) for f in FIELDS) for b in mem.batches]
     with open(tmp_path / "data.pkl", "wb") as f:
         pickle.dump(data, f)
-    code = CHILD.format(here=str(HERE), data=str(tmp_path / "data.pkl"), mcap=str(tmp_path / "py.mcap"),
-                        out=str(tmp_path / "py.pkl"))
+    code = CHILD.format(here=str(HERE), data=str(tmp_path / "data.pkl"), out=str(tmp_path / "py.pkl"))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     with open(tmp_path / "py.pkl", "rb") as f:
         py = pickle.load(f)
-    assert py["backend"] == "python" and py["sink compiled"] == (None, None)
-    jit = cases(data, str(tmp_path / "jit.mcap"))
+    assert py["backend"] == "python"
+    jit = cases(data)
 
     for a, b in zip(jit["rhs"], py["rhs"], strict=True):  # q' (the compiled one, through BladeModel.rhs)
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
@@ -164,14 +130,3 @@ def test_compiled_and_plain_python_agree(tmp_path):
         E = scipy.linalg.expm(M)
         np.testing.assert_allclose(E_py, E, rtol=0, atol=2e-12 * np.abs(E).max())
 
-    # the recording: the same sample messages and /plot messages; scenes to their last digit's rounding
-    a, b = jit["mcap"], py["mcap"]
-    assert [(tp, lt) for tp, lt, _ in b] == [(tp, lt) for tp, lt, _ in a]
-    for (tp, _, x), (_, _, y) in zip(a, b, strict=True):
-        if tp != "/blade_scene":
-            assert x == y, tp
-        else:
-            np.testing.assert_allclose(_scene_points(y), _scene_points(x), rtol=0, atol=1.000001e-4)
-    for name in ("py", "jit"):
-        assert _check_message_indexes(tmp_path / f"{name}.mcap") == len(a)
-    assert_same(read_recording(tmp_path / "py.mcap").batch, _concat(mem.batches), tol=0)
