@@ -59,12 +59,13 @@ class McapSink:
     ``serve`` (None: no server; the app connects to ws://localhost:PORT).
 
     flush_seconds: simulated time between flushes to disk (a killed run loses at most that much; the chunk
-    written then); compression: "zstd", "lz4" or "none"; scene_per_rev: SceneUpdates per revolution (0: none);
+    written then); compression: "lz4" (default: it costs about a fifth of zstd's time a sample), "zstd" or
+    "none"; scene_per_rev: SceneUpdates per revolution (0: none);
     scene_points: points of the scene's elastic axis; display_scale: factor on the deflections drawn.
     """
 
     def __init__(self, path=None, *, serve: int | None = None, flush_seconds: float = 1.0,
-                 compression: str = "zstd", scene_per_rev: int = 12, scene_points: int = 11,
+                 compression: str = "lz4", scene_per_rev: int = 12, scene_points: int = 11,
                  display_scale: float = 1.0):
         _check("flush_seconds", flush_seconds, lambda v: isinstance(v, (int, float)) and 0 < v <= 1e6,
                "must be a number in (0, 1e6] s")
@@ -145,7 +146,8 @@ class McapSink:
         self._last_t = float(t[-1])
         tn = np.rint(t * _NS).astype(np.int64)
         scene = self._scene_rows(rows[:, 1]) if self.scene_per_rev else np.zeros(0, dtype=np.int64)
-        raw, L, log = rows.tobytes(), 8 * self._width, self._sample.log
+        # Channel.log only dispatches on the message's type to its base's log: for bytes, call that directly
+        raw, L, log = rows.tobytes(), 8 * self._width, self._sample.base.log
         keys = tn // self._flush_ns  # a flush (the chunk to disk) as a new window of flush_seconds begins
         cuts = [0, *(np.flatnonzero(np.diff(keys)) + 1).tolist(), n]
         tl = tn.tolist()
@@ -154,7 +156,7 @@ class McapSink:
                 self._writer.flush()
             self._flushed_key = keys[a]
             for i in range(a, b):
-                log(raw[i * L:(i + 1) * L], log_time=tl[i])
+                log(raw[i * L:(i + 1) * L], tl[i], None)
             for i in scene[(scene >= a) & (scene < b)].tolist():
                 self._log_scene(tl[i], rows[i])
 
