@@ -77,13 +77,13 @@ def test_replay_to_rrd_gives_the_live_recording(live):
 
 def test_floquet_of_a_log_equals_the_live_run(live):
     from blade_sim.model import Inputs
+    from blade_sim.recorded import floquet_of_recording, model_of_recording
     from blade_sim.stability import stability_along
-    from viewers.cli import floquet_of_recording, model_of_recording
     from viewers.mcap_reader import read_recording
 
     d, keep = live
     rec = read_recording(d / "live.mcap")
-    res, _ = floquet_of_recording(rec)
+    res, _ = floquet_of_recording(rec.info, rec.batch)
     # the live run's own orbit, linearized directly
     _, model = model_of_recording(keep.info)
     t = np.concatenate([b.t for b in keep.batches])

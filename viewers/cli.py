@@ -4,11 +4,7 @@ run``, the command that records; the library imports no recorder, and the record
 
 from __future__ import annotations
 
-import math
 import sys
-import tempfile
-import tomllib
-from pathlib import Path
 
 
 def _err(msg: str) -> int:
@@ -37,52 +33,13 @@ def _replay(args) -> int:
     return 0
 
 
-def model_of_recording(info):
-    """Rebuild the scenario and model that made a recording from its metadata (scenario and blade text)."""
-    from blade_sim.model import build_model
-    from blade_sim.scenario import scenario_from_dict
-
-    data = tomllib.loads(info.scenario_text)
-    tmp = tempfile.TemporaryDirectory(prefix="rec_")
-    if info.blade_text and not str(data.get("blade", "")).startswith("builtin:"):
-        bp = Path(tmp.name) / "blade.toml"
-        bp.write_text(info.blade_text)
-        data["blade"] = str(bp)
-    sc = scenario_from_dict(data, f"{info.scenario_name} (from the recording)", info.scenario_text, Path(tmp.name))
-    model = build_model(sc.blade, sc.options, sc.turbine)
-    tmp.cleanup()
-    return sc, model
-
-
-def floquet_of_recording(rec, n_steps: int = 1440):
-    """Trajectory Floquet analysis of a recording: the model rebuilt from its metadata, linearized along the last
-    full revolution of recorded states (``blade_sim.stability.stability_along``)."""
-    import numpy as np
-
-    from blade_sim.errors import InputError
-    from blade_sim.model import Inputs
-    from blade_sim.stability import stability_along
-
-    sc, model = model_of_recording(rec.info)
-    b = rec.batch
-    psi = b.psi
-    end = psi[-1]
-    start = end - 2 * math.pi
-    i0 = int(np.searchsorted(psi, start - 1e-9))
-    if i0 >= len(psi) - 8 or abs(psi[i0] - start) > 1e-6:
-        raise InputError(str(sc.source), "recording", "needs at least one full revolution of samples on the output "
-                         "grid to linearize along")
-    u = b.inputs[-1]
-    inputs = Inputs(*[float(x) for x in u[:9]])
-    return stability_along(model, inputs, psi[i0:] , b.states[i0:], n_steps=n_steps), sc
-
-
 def _floquet(args) -> int:
     from blade_sim.errors import InputError
+    from blade_sim.recorded import floquet_of_recording
 
     try:
         rec = _read(args.recording)
-        res, sc = floquet_of_recording(rec)
+        res, sc = floquet_of_recording(rec.info, rec.batch)
     except InputError as e:
         return _err(str(e))
     print(f"{args.recording}: scenario {sc.name}, linearized along the last recorded revolution"

@@ -12,7 +12,6 @@ naming the file; a recording of another format version says which. The format: d
 from __future__ import annotations
 
 import os
-import struct
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,7 +24,6 @@ from .recording import FORMAT, FORMAT_VERSION, SAMPLE_TOPIC, info_from_metadata,
 __all__ = ["Recording", "read_recording"]
 
 MAGIC = b"\x89MCAP0\r\n"
-_FOOTER, _FOOTER_LEN = 0x02, 1 + 8 + 20  # opcode; the footer record's length with its opcode and length fields
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,46 +41,12 @@ class Recording:
         return len(self.batch)
 
 
-class _Prefix:
-    """The first ``left`` bytes of a binary file, from where it stands, as a stream."""
-
-    def __init__(self, f, left: int):
-        self._f, self._left = f, left
-
-    def read(self, n: int = -1) -> bytes:
-        n = self._left if n is None or n < 0 else min(n, self._left)
-        data = self._f.read(n) if n > 0 else b""
-        self._left -= len(data)
-        return data
-
-
-def _complete_prefix(f, size: int) -> int:
-    """The end of the last record that lies wholly in the file (walking the record framing from the magic)."""
-    pos = len(MAGIC)
-    while pos + 9 <= size:
-        f.seek(pos)
-        op, length = struct.unpack("<BQ", f.read(9))
-        if pos + 9 + length > size:
-            break
-        pos += 9 + length
-        if op == _FOOTER:
-            break
-    return pos
-
-
-def _has_footer(f, size: int) -> bool:
-    if size < 2 * len(MAGIC) + _FOOTER_LEN:
-        return False
-    f.seek(size - len(MAGIC) - _FOOTER_LEN)
-    tail = f.read(_FOOTER_LEN + len(MAGIC))
-    return tail[-len(MAGIC):] == MAGIC and tail[0] == _FOOTER
-
-
 def _read_indexed(f):
     """(metadata, channels {id: (topic, schema text)}, messages [(channel id, log_time, data)]), or None for a
     file without a usable summary."""
     from mcap.reader import SeekingReader
 
+    f.seek(0)
     reader = SeekingReader(f)
     summary = reader.get_summary()
     if summary is None:
@@ -93,15 +57,15 @@ def _read_indexed(f):
     return meta, chans, [(m.channel_id, m.log_time, m.data) for _, _, m in reader.iter_messages(log_time_order=True)]
 
 
-def _read_stream(f, end: int):
-    """As _read_indexed, by a linear read of the first ``end`` bytes; a damaged record ends the read there."""
+def _read_stream(f):
+    """As _read_indexed, by a linear read up to the first record that is cut off or damaged."""
     from mcap.records import Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
     f.seek(0)
     meta, schemas, chans, msgs = {}, {}, {}, []
     try:
-        for r in StreamReader(_Prefix(f, end), validate_crcs=True).records:
+        for r in StreamReader(f, validate_crcs=True).records:
             if isinstance(r, Metadata):
                 meta[r.name] = dict(r.metadata)
             elif isinstance(r, Schema):
@@ -135,16 +99,13 @@ def read_recording(path) -> Recording:
             if f.read(len(MAGIC)) != MAGIC:
                 raise InputError(src, "file", "is empty" if size == 0 else
                                  "is not an MCAP file (bad magic bytes at the start)")
-            got = None
-            if _has_footer(f, size):
-                try:
-                    f.seek(0)
-                    got = _read_indexed(f)
-                except Exception:  # noqa: BLE001 - a damaged summary: read the data section linearly instead
-                    got = None
+            try:
+                got = _read_indexed(f)
+            except Exception:  # noqa: BLE001 - no footer or a damaged summary: read the data section linearly
+                got = None
             complete = got is not None
             if got is None:
-                got = _read_stream(f, _complete_prefix(f, size))
+                got = _read_stream(f)
     except FileNotFoundError:
         raise InputError(src, "file", "no such file") from None
     except IsADirectoryError:

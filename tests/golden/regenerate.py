@@ -111,7 +111,7 @@ def cosim_checks(rec) -> list[tuple[str, float, float, bool]]:
     """Blade 1 of the co-simulation against rigid strip theory at the same winds (the FMU's defaults: precone
     7 deg, shadow 0.3; pitch from the controller, about 0)."""
     from blade_sim.model.signals import OUTPUT_NAMES
-    from viewers.cli import model_of_recording
+    from blade_sim.recorded import model_of_recording
 
     sc, model = model_of_recording(rec.info)
     from blade_sim.model import Inputs
