@@ -22,7 +22,15 @@ from blade_sim.simulate import simulate_scenario  # noqa: E402
 from blade_sim.sinks import MemorySink as KeepSink  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from viewers.rerun_sink import SCALAR_ENTITIES, STATIC_ENTITIES, STRIP_ENTITIES, RerunSink, write_rrd  # noqa: E402
+from viewers.rerun_sink import (  # noqa: E402
+    SCALAR_ENTITIES,
+    SERIES_COLORS,
+    STATIC_ENTITIES,
+    STRIP_ENTITIES,
+    VIEWS,
+    RerunSink,
+    write_rrd,
+)
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mod0_rated.toml"
 DURATION = 3.0
@@ -114,9 +122,30 @@ def test_values_and_timelines(run):
         "tip_flap", "tip_lag", "tip_torsion", "root_M_out", "mc_M_out", "root_M_in", "mc_M_in"]
     for e in SCALAR_ENTITIES:
         np.testing.assert_allclose(column(ents[e], "sim_time"), b.t, rtol=0, atol=1e-9)
-    rev = column(ents["signals"], "revolution")
+    rev = column(ents["signals/tip_deflection"], "revolution")
+    for e in SCALAR_ENTITIES:
+        np.testing.assert_array_equal(column(ents[e], "revolution"), rev, err_msg=e)
     np.testing.assert_array_equal(rev, np.floor((b.psi - b.psi[0]) / (2 * math.pi) + 1e-9))
     assert rev[0] == 0 and rev[-1] == 2 and np.all(np.diff(rev) >= 0)  # 2 revolutions: the last sample starts #2
+
+
+def test_series_names_and_colors(run):
+    """Each scalar entity names its own series only (what its view's legend lists) and colours them blue,
+    orange."""
+    reader = rr.chunk.RrdReader(run["path"])
+    names, colors = {}, {}
+    for c in reader.stream():
+        e = c.entity_path.lstrip("/")
+        if c.is_static and e in SCALAR_ENTITIES:
+            rb = c.to_record_batch()
+            names[e] = rb.column("SeriesLines:names").to_pylist()[0]
+            colors[e] = rb.column("SeriesLines:colors").to_pylist()[0]
+    assert names == {e: [label for _, label in series] for e, series in SCALAR_ENTITIES.items()}
+    assert names["signals/tip_deflection"] == ["flap", "lag"]
+    assert names["signals/root_M_in"] == ["force summation", "moment-curvature"]
+    rgba = [(r << 24) | (g << 16) | (b << 8) | 0xFF for r, g, b in SERIES_COLORS]
+    for e, series in SCALAR_ENTITIES.items():
+        assert colors[e] == rgba[:len(series)], e
 
 
 def test_tip_geometry(run):
@@ -144,37 +173,63 @@ def test_tip_geometry(run):
     np.testing.assert_allclose(pts[:, 0, :], e1 * x, atol=1e-5 * l)  # the root does not move
     und = column(ents["blade/undeformed"], "LineStrips3D:strips").reshape(-1, 2, 3)
     np.testing.assert_allclose(und[:, 1, :], e1 * x + l * ex, atol=1e-4 * l)
+    # the static tip path: the undeflected tip's circle about the shaft, (e1 + l cos beta_p) from it, l sin beta_p
+    # downwind of the hub, closed
+    reader = rr.chunk.RrdReader(run["path"])
+    (path,) = [c for c in reader.stream() if c.entity_path == "/scene/tip_path"]
+    import pyarrow.compute as pc
+
+    col = path.to_record_batch().column("LineStrips3D:strips")
+    p = pc.list_flatten(pc.list_flatten(pc.list_flatten(col))).to_numpy().reshape(-1, 3)
+    assert len(p) > 60
+    np.testing.assert_allclose(np.hypot(p[:, 0], p[:, 1]), e1 + l * cb, rtol=1e-5)
+    np.testing.assert_allclose(p[:, 2], l * sb, rtol=1e-5)
+    np.testing.assert_allclose(p[0], p[-1], atol=1e-5 * l)
+
+
+def blueprint_chunks(path):
+    """entity path of the default blueprint's store -> {component: its first value}."""
+    reader = rr.chunk.RrdReader(path)
+    (store,) = reader.blueprints()
+    out = {}
+    for c in reader.stream(store=store):
+        rb = c.to_record_batch()
+        out.setdefault(c.entity_path, {}).update(
+            {n: rb.column(n).to_pylist()[0] for n in rb.schema.names if ":" in n})
+    return out
 
 
 def test_blueprint(run):
-    """The default blueprint in the file: one 3D view of blade/ and scene/, four time-series views."""
-    reader = rr.chunk.RrdReader(run["path"])
-    (store,) = reader.blueprints()
-    views = {}
-    for c in reader.stream(store=store):
-        rb = c.to_record_batch()
-        ent = c.entity_path.removesuffix("/ViewContents")
-        if "ViewBlueprint:class_identifier" in rb.schema.names:
-            views.setdefault(ent, {})["kind"] = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
-        if "ViewContents:query" in rb.schema.names:
-            views.setdefault(ent, {})["query"] = set(rb.column("ViewContents:query").to_pylist()[0])
-    kinds = sorted(v.get("kind") for v in views.values())
+    """The default blueprint in the file: one 3D view of blade/ and scene/ (eye upwind, the grid on the ground),
+    four time-series views of one scalar entity each (named with their units; a legend for two series, none for
+    one), the blueprint and selection panels collapsed, the time panel on sim_time, looping."""
+    bp = blueprint_chunks(run["path"])
+    views = {e: v for e, v in bp.items() if "ViewBlueprint:class_identifier" in v}
+    kinds = sorted(v["ViewBlueprint:class_identifier"][0] for v in views.values())
     assert kinds == ["3D", "TimeSeries", "TimeSeries", "TimeSeries", "TimeSeries"], views
-    queries = [v["query"] for v in views.values()]
-    assert {"/blade/**", "/scene/**"} in queries
-    assert sorted(map(sorted, queries)).count(["/signals"]) == 4
-    # each time-series view shows its series of the entity: flap and lag; torsion; M_out; M_in (two methods each)
-    shown = {}
-    for c in reader.stream(store=store):
-        rb = c.to_record_batch()
-        if "SeriesLines:visible_series" in rb.schema.names:
-            ent = c.entity_path.split("/overrides/")[1].split("/visualizers")[0]
-            shown.setdefault(ent, []).append(tuple(rb.column("SeriesLines:visible_series").to_pylist()[0]))
-    labels = [label.split(" [")[0] for _, label in SCALAR_ENTITIES["signals"]]
-    views = {tuple(lab for lab, on in zip(labels, v) if on) for v in shown["signals"]}
-    assert views == {("tip flap", "tip lag"), ("tip torsion",),
-                     ("M_out, force summation", "M_out, moment-curvature"),
-                     ("M_in, force summation", "M_in, moment-curvature")}, views
+    query = {e: set(bp[e + "/ViewContents"]["ViewContents:query"]) for e in views}
+    name = {e: v["ViewBlueprint:display_name"][0] for e, v in views.items()}
+    (v3d,) = [e for e, v in views.items() if v["ViewBlueprint:class_identifier"] == ["3D"]]
+    assert query[v3d] == {"/blade/**", "/scene/**"}
+    assert name[v3d] == "blade (deflections x10)"
+    info = run["keep"].info
+    eye = bp[v3d + "/EyeControls3D"]
+    assert eye["EyeControls3D:eye_up"] == [[-1.0, 0.0, 0.0]]  # -X (up) up
+    assert eye["EyeControls3D:position"][0][2] < -2 * (info.length + info.hub_offset)  # upwind
+    np.testing.assert_allclose(bp[v3d + "/LineGrid3D"]["LineGrid3D:plane"][0], [1, 0, 0, info.hub_height],
+                               rtol=1e-6)  # the ground, X = H
+    # each time-series view: one scalar entity, its name with the unit, a legend for two series
+    series_views = {name[e]: e for e in views if e != v3d}
+    assert sorted(series_views) == sorted(n for n, _ in VIEWS)
+    for n, ent in VIEWS:
+        e = series_views[n]
+        assert query[e] == {f"/{ent}"}, (n, query[e])
+        assert n.endswith(("[m]", "[rad]", "[N m]"))
+        assert bp[e + "/PlotLegend"]["PlotLegend:visible"] == [len(SCALAR_ENTITIES[ent]) > 1], n
+    assert sorted(ent for _, ent in VIEWS) == sorted(SCALAR_ENTITIES)
+    assert bp["/blueprint_panel"]["PanelBlueprint:state"] == bp["/selection_panel"]["PanelBlueprint:state"] == [2]
+    tp = bp["/time_panel"]
+    assert tp["TimePanelBlueprint:timeline"] == ["sim_time"] and tp["TimePanelBlueprint:loop_mode"] == [3]  # all
 
 
 def _rerun_cli():
@@ -204,8 +259,7 @@ def test_write_rrd(run, tmp_path):
         assert ents[e]["timelines"] == {"sim_time", "revolution"}
     for e in SCALAR_ENTITIES:
         assert ents[e]["rows"] == len(b)
-    np.testing.assert_array_equal(column(ents["signals"], "Scalars:scalars"),
-                                  column(ref["signals"], "Scalars:scalars"))
+        np.testing.assert_array_equal(column(ents[e], "Scalars:scalars"), column(ref[e], "Scalars:scalars"))
     cli = _rerun_cli()
     if cli is not None:
         assert subprocess.run([cli, "rrd", "verify", str(path)], capture_output=True, timeout=60).returncode == 0
@@ -237,9 +291,12 @@ def test_writes_are_buffered_and_sent_in_columns(run, tmp_path):
     sink.close()
     assert sent == sorted(sent) and 0 < sent[0] < sent[-1] == keep.n  # each write of 1.5 s flushes
     ents, _ = read_rrd(tmp_path / "often.rrd")
-    assert ents["signals"]["rows"] == keep.n and len(ents["signals"]["chunks"]) >= 2
-    np.testing.assert_array_equal(column(ents["signals"], "Scalars:scalars").reshape(-1, 7)[:, 0],
+    tip = ents["signals/tip_deflection"]
+    assert tip["rows"] == keep.n and len(tip["chunks"]) >= 2
+    np.testing.assert_array_equal(column(tip, "Scalars:scalars").reshape(-1, 2)[:, 0],
                                   keep.joined().outputs[:, list(keep.info.output_names).index("tip_flap")])
+    for e in SCALAR_ENTITIES:
+        assert ents[e]["rows"] == keep.n, e
     # the strips at every 7th sample of the run, across batches and flushes
     np.testing.assert_allclose(column(ents["blade/elastic_axis"], "sim_time"), keep.joined().t[::7], rtol=0,
                                atol=1e-9)

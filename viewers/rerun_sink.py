@@ -11,17 +11,19 @@ Usage::
     write_rrd(info, batch, "run.rrd")   # one RunInfo + one SampleBatch (e.g. read from an MCAP log) -> .rrd
 
 Open the file with ``rerun run.rrd``. Every sink writes to its own ``rr.RecordingStream`` (never the global one)
-with ``blueprint()`` as the default blueprint: the deflected blade rotating in 3D with hub and tower (deflections
-drawn ``display_scale`` times, 10 by default), and time series of the tip deflections and root moments, on the
-timelines ``sim_time`` and ``revolution``. This is the recording for looking at a run; the self-contained,
-crash-safe record is the MCAP log (``viewers.mcap_sink``).
+with ``blueprint()`` as the default blueprint: the deflected blade rotating in 3D over the circle of its tip, seen
+from upwind (deflections drawn ``display_scale`` times, 10 by default), and a time-series view of each group of
+outputs (tip flap and lag, tip torsion, root out-of-plane and in-plane moments), on the timelines ``sim_time`` and
+``revolution``. This is the recording for looking at a run; the crash-safe record is the MCAP log
+(``viewers.mcap_sink``).
 
-Why it is built as it is: rerun's cost goes with the rows it is sent, so the seven scalar series are one entity
-(one row a sample), the 3D strips are decimated (``strip_every``, ``strip_points``), and ``write`` only keeps the
-batches, which are sent a few times a run (``flush_seconds``, ``flush_wall``) with one ``send_columns`` per
-entity, the columns handed over as arrow arrays. ``benchmarks/bench_logging.py`` prints the cost.
-
-The entities, timelines, blueprint, geometry and options are specified in ``docs/recordings.md``.
+Why it is built as it is: one scalar entity per view, so that a view's legend lists its own series only (rerun's
+cost goes with the rows it is sent: a sample is a row of each); the 3D strips are decimated (``strip_every``,
+``strip_points``); ``write`` only keeps the batches, sent a few times a run (``flush_seconds``, ``flush_wall``) with
+one ``send_columns`` per entity, the columns handed over as arrow arrays. rerun-sdk 0.46's blueprint holds no time
+cursor: the viewer plays the recording from its start, looping (``TimePanel``), and the 3D eye sees the whole rotor
+disc at any time. ``benchmarks/bench_logging.py`` prints the cost; the entities, timelines, blueprint, geometry and
+options are specified in ``docs/recordings.md``.
 """
 
 from __future__ import annotations
@@ -37,24 +39,25 @@ from blade_sim.model.jit import plain
 
 __all__ = ["RerunSink", "write_rrd", "strip_stations", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
-# entity -> its series: (output name, series label with unit), one instance of Scalars each. One entity, so that a
-# sample is 1 row (rerun's cost goes with the rows: every row carries its row id and both timelines); the four
-# time-series views of the blueprint each show some of its series (VIEWS)
+# entity -> its series: (output name, series label), one instance of Scalars each; the units are in the view names.
+# One entity per time-series view, so that a view's legend lists that view's series only (a sample is a row of
+# each: rerun's cost goes with the rows, each carrying its row id and both timelines)
 SCALAR_ENTITIES = {
-    "signals": (("tip_flap", "tip flap [m]"), ("tip_lag", "tip lag [m]"), ("tip_torsion", "tip torsion [rad]"),
-                ("root_M_out", "M_out, force summation [N m]"), ("mc_M_out", "M_out, moment-curvature [N m]"),
-                ("root_M_in", "M_in, force summation [N m]"), ("mc_M_in", "M_in, moment-curvature [N m]")),
+    "signals/tip_deflection": (("tip_flap", "flap"), ("tip_lag", "lag")),
+    "signals/tip_torsion": (("tip_torsion", "torsion"),),
+    "signals/root_M_out": (("root_M_out", "force summation"), ("mc_M_out", "moment-curvature")),
+    "signals/root_M_in": (("root_M_in", "force summation"), ("mc_M_in", "moment-curvature")),
 }
-# the time-series views: name, entity, the series it shows (SeriesLines.visible_series overridden in the view)
+# the time-series views, a 2 x 2 grid row by row: name (with the unit), entity
 VIEWS = (
-    ("tip flap, lag [m]", "signals", (True, True, False, False, False, False, False)),
-    ("tip torsion [rad]", "signals", (False, False, True, False, False, False, False)),
-    ("root out-of-plane moment [N m]", "signals", (False, False, False, True, True, False, False)),
-    ("root in-plane moment [N m]", "signals", (False, False, False, False, False, True, True)),
+    ("tip flap and lag [m]", "signals/tip_deflection"),
+    ("tip torsion [rad]", "signals/tip_torsion"),
+    ("root out-of-plane moment [N m]", "signals/root_M_out"),
+    ("root in-plane moment [N m]", "signals/root_M_in"),
 )
-SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # the first and second series shown in a view (alternating)
+SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # the first and the second series of an entity
 STRIP_ENTITIES = ("blade/elastic_axis", "blade/undeformed")
-STATIC_ENTITIES = ("scene/hub", "scene/tower", "info/scenario", "info/blade")
+STATIC_ENTITIES = ("scene/hub", "scene/tower", "scene/tip_path", "info/scenario", "info/blade")
 TIMELINES = ("sim_time", "revolution")
 
 _MAX_ROWS = 16384  # the buffer is sent when it holds this many samples (chunks of a sensible size)
@@ -66,24 +69,29 @@ def _rr():
     return rr
 
 
-def blueprint(display_scale: float = 10.0, length: float | None = None):
-    """The default blueprint: the 3D blade on the left; on the right the tip deflections (flap and lag, torsion)
-    and the root moments (out-of-plane, in-plane: force summation against moment-curvature) over time."""
+def blueprint(display_scale: float = 10.0, length: float | None = None, hub_height: float | None = None):
+    """The default blueprint: the 3D blade on the left; on the right a 2 x 2 grid of time series, the tip
+    deflections (flap and lag; torsion) and the root moments (out-of-plane; in-plane: force summation against
+    moment-curvature). ``length`` (hub centre to tip, m) places the eye upwind, to the side and above, the whole
+    rotor disc in view; ``hub_height`` (m) puts the 3D grid on the ground."""
     import rerun.blueprint as rrb
 
-    eye = None
+    eye = grid = None
     if length:
-        # from upwind and to the side, looking at the hub, -X (up) up
-        eye = rrb.EyeControls3D(position=[-0.6 * length, -2.2 * length, -2.2 * length], look_target=[0.0, 0.0, 0.0],
-                                eye_up=[-1.0, 0.0, 0.0])
+        eye = rrb.EyeControls3D(position=[-0.9 * length, -1.6 * length, -2.4 * length],
+                                look_target=[0.3 * length, 0.0, 0.0], eye_up=[-1.0, 0.0, 0.0])
+    if hub_height:
+        grid = rrb.LineGrid3D(visible=True, plane=_rr().components.Plane3D([1.0, 0.0, 0.0], hub_height))
     scene = rrb.Spatial3DView(origin="/", contents=["/blade/**", "/scene/**"],
-                              name=f"blade (deflections x{display_scale:g})", eye_controls=eye)
-    rr = _rr()
-    series = rrb.Vertical(*(
-        rrb.TimeSeriesView(origin=f"/{ent.split('/')[0]}", contents=[f"/{ent}"], name=name,
-                           overrides={f"/{ent}": rr.SeriesLines.from_fields(visible_series=list(shown))})
-        for name, ent, shown in VIEWS))
-    return rrb.Blueprint(rrb.Horizontal(scene, series, column_shares=[3, 2]), collapse_panels=False)
+                              name=f"blade (deflections x{display_scale:g})", eye_controls=eye, line_grid=grid)
+    plots = rrb.Grid(*(
+        rrb.TimeSeriesView(origin=f"/{ent}", contents=[f"/{ent}"], name=name,
+                           plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightBottom,
+                                                      visible=len(SCALAR_ENTITIES[ent]) > 1))
+        for name, ent in VIEWS), grid_columns=2)
+    return rrb.Blueprint(rrb.Horizontal(scene, plots, column_shares=[2, 3]),
+                         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+                         rrb.TimePanel(state="collapsed", timeline="sim_time", loop_mode="all"))
 
 
 class RerunSink:
@@ -142,7 +150,7 @@ class RerunSink:
         self._buf_t0 = None  # simulated time of the first buffered sample
         self._buf_wall = 0.0  # wall time (monotonic) when it was buffered
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
-        bp = blueprint(self.display_scale, info.length + info.hub_offset)
+        bp = blueprint(self.display_scale, info.length + info.hub_offset, info.hub_height)
         sinks = []
         if self.path is not None:
             sinks.append(rr.FileSink(self.path))
@@ -241,17 +249,18 @@ class RerunSink:
         rec.log("scene/hub", rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.5 * info.hub_offset], colors=[[90, 90, 90]],
                                          labels=["hub"]), static=True, strict=True)
         rec.log("scene/tower", rr.LineStrips3D([[[0.0, 0.0, 0.0], [info.hub_height, 0.0, 0.0]]],
-                                               radii=[0.3], colors=[[150, 150, 150]], labels=["tower"]),
+                                               radii=[0.2], colors=[[110, 110, 110]], labels=["tower"]),
+                static=True, strict=True)
+        # the undeflected tip's circle: the rotor disc, seen whichever way the blade points
+        psi = np.linspace(0.0, 2.0 * math.pi, 97)[:, None]
+        tip = np.stack(np.broadcast_arrays(*plain(position)(np.array([float(info.length)]), 0.0, 0.0, np.cos(psi),
+                                                            np.sin(psi), self._cb, self._sb, self._e1)), -1)[:, 0]
+        rec.log("scene/tip_path", rr.LineStrips3D([tip.astype(np.float32)], radii=[0.04], colors=[[120, 120, 120]]),
                 static=True, strict=True)
         for e, series in SCALAR_ENTITIES.items():
-            colors = [SERIES_COLORS[0]] * len(series)
-            for _, ent, shown in VIEWS:  # in each view, its first series blue, its second orange
-                if ent == e:
-                    for j, k in enumerate(k for k, on in enumerate(shown) if on):
-                        colors[k] = SERIES_COLORS[j % 2]
-            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=colors),
-                    static=True, strict=True)
-        rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.08], colors=[[230, 120, 20]],
+            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=SERIES_COLORS[:len(series)],
+                                      widths=[1.5] * len(series)), static=True, strict=True)
+        rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.15], colors=[[230, 120, 20]],
                                                                   labels=[f"elastic axis, deflections x"
                                                                           f"{self.display_scale:g}"]),
                 static=True, strict=True)
