@@ -23,7 +23,7 @@ cost goes with the rows it is sent: a sample is a row of each); the 3D strips ar
 one ``send_columns`` per entity, the columns handed over as arrow arrays. rerun-sdk 0.46's blueprint holds no time
 cursor: the viewer plays the recording from its start, looping (``TimePanel``), and the 3D eye sees the whole rotor
 disc at any time. ``benchmarks/bench_logging.py`` prints the cost; the entities, timelines, blueprint, geometry and
-options are specified in ``docs/recordings.md``.
+options are specified in ``docs/recording.md``.
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ class RerunSink:
     ``display_scale`` multiplies the deflections drawn in 3D (not the scalars); ``strip_every`` decimates the 3D
     line strips to every n-th sample (counted over the whole run); ``flush_seconds`` (simulated time) and
     ``flush_wall`` (wall time) bound how long samples wait in the sink's buffer before they are sent to rerun. The
-    entities: docs/recordings.md.
+    entities: docs/recording.md.
     """
 
     def __init__(self, path=None, *, spawn: bool = False, connect=None, application_id: str = "blade-sim",
@@ -182,7 +182,7 @@ class RerunSink:
         self._static(info)
 
     def write(self, batch) -> None:
-        """Buffer the batch; send the buffer when it is due (docs/recordings.md, Batching)."""
+        """Buffer the batch; send the buffer when it is due (docs/recording.md, Batching)."""
         if self.rec is None:
             raise RuntimeError("RerunSink.write before open")
         n = len(batch)
