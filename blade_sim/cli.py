@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import sys
+from pathlib import Path
 
 from .errors import InputError, NumericalError
+from .run_files import RunFiles, out_dir, out_file
 
 __all__ = ["main"]
 
@@ -65,18 +68,40 @@ def _positive_float(text: str) -> float:
     return v
 
 
-def cmd_simulate(args) -> int:
-    import math
+def _revs(text: str) -> float:
+    """``--revs`` of run and simulate: the range of the scenario key ``simulation.revolutions``, (0, 1e5]."""
+    v = _positive_float(text)
+    if v > 1e5:
+        raise argparse.ArgumentTypeError(f"must be at most 1e5 revolutions, got {text!r}")
+    return v
 
+
+def _duration(args, sc):
+    """The run's duration (s) from ``--revs`` (None: the scenario's), checked against the scenario's output step."""
+    from .scenario import MAX_SAMPLES
+
+    if args.revs is None:
+        return None
+    d = args.revs * 2 * math.pi / sc.turbine.Omega
+    n = d / sc.output_dt
+    if not 0.5 <= n <= MAX_SAMPLES + 0.5:
+        raise InputError(sc.source, "--revs", f"{args.revs:g} revolutions give {n:.3g} output steps of "
+                         f"{sc.output_dt:g} s; 1 to {MAX_SAMPLES:g} are allowed")
+    return d
+
+
+def cmd_simulate(args) -> int:
     from .scenario import load_scenario
     from .simulate import simulate_scenario
 
     sc = load_scenario(args.scenario)
     T = 2 * math.pi / sc.turbine.Omega
-    duration = args.revs * T if args.revs is not None else None
-    res = simulate_scenario(sc, duration)
-    out = args.out or f"{sc.name}_outputs.csv"
-    res.save_csv(out)
+    duration = _duration(args, sc)
+    out = Path(args.out or f"{sc.name}_outputs.csv")
+    with RunFiles(out.parent, sc.name, "--out") as files:
+        res = simulate_scenario(sc, duration)
+        res.save_csv(files.part(out.name))
+        files.commit()
     if res.status == -1:  # what was computed before the divergence is kept in the table
         print(f"blade-sim: {res.message}; {len(res.t)} samples -> {out}", file=sys.stderr)
         return 1
@@ -103,7 +128,6 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_stability(args) -> int:
-    import math
 
     from .scenario import load_scenario
 
@@ -176,7 +200,6 @@ def cmd_stability(args) -> int:
 def cmd_run(args) -> int:
     """``blade-sim run``: a scenario recorded to .rrd and .mcap with its table and summary; the co-simulation
     scenario (a ``[cosimulation]`` table) through ``fmu.cosim.run_cosim_scenario``."""
-    import math
     from pathlib import Path
 
     from .errors import read_toml
@@ -184,52 +207,55 @@ def cmd_run(args) -> int:
     path = Path(args.scenario)
     data, _ = read_toml(path)
     if "cosimulation" in data:
-        return _run_cosim(args, path, str(data.get("name", path.stem)))
+        from .scenario import scenario_name
+
+        return _run_cosim(args, path, scenario_name(data, str(path)))
     from .scenario import load_scenario
     from .simulate import simulate_scenario
 
     sc = load_scenario(path)
+    duration = _duration(args, sc)
     lift = _lift_range(sc)
-    out = Path(args.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    sinks, files = [], []
-    if not args.no_rrd:
-        from viewers.rerun_sink import RerunSink
+    with RunFiles(args.out_dir, sc.name) as files:
+        sinks = []
+        if not args.no_rrd:
+            from viewers.rerun_sink import RerunSink
 
-        f = out / f"{sc.name}.rrd"
-        sinks.append(RerunSink(str(f), spawn=args.spawn, connect=args.connect))
-        files.append(f)
-    if not args.no_mcap or args.foxglove is not None:
-        from viewers.mcap_sink import LAYOUT, McapSink
+            sinks.append(RerunSink(str(files.part(f"{sc.name}.rrd")), spawn=args.spawn, connect=args.connect))
+        if not args.no_mcap or args.foxglove is not None:
+            from viewers.mcap_sink import LAYOUT, McapSink
 
-        f = None if args.no_mcap else out / f"{sc.name}.mcap"
-        sinks.append(McapSink(f, serve=args.foxglove))
-        if f is not None:
-            files += [f, Path(shutil.copyfile(LAYOUT, out / LAYOUT.name))]
-        if args.foxglove is not None:
-            print(f"blade-sim: serving to Foxglove at ws://localhost:{args.foxglove} (Open connection, Foxglove "
-                  "WebSocket)", file=sys.stderr)
-    T = 2 * math.pi / sc.turbine.Omega
-    res = simulate_scenario(sc, None if args.revs is None else args.revs * T, sinks=tuple(sinks))
-    csv = out / f"{sc.name}_outputs.csv"
-    res.save_csv(csv)
+            if not args.no_mcap:
+                shutil.copyfile(LAYOUT, files.part(LAYOUT.name))
+            sinks.append(McapSink(None if args.no_mcap else files.part(f"{sc.name}.mcap"), serve=args.foxglove))
+            if args.foxglove is not None:
+                print(f"blade-sim: serving to Foxglove at ws://localhost:{args.foxglove} (Open connection, "
+                      "Foxglove WebSocket)", file=sys.stderr)
+        res = simulate_scenario(sc, duration, sinks=tuple(sinks))
+        res.save_csv(files.part(f"{sc.name}_outputs.csv"))
+        summary = _run_summary(sc, res, lift)
+        written = [files.folder / f"{sc.name}_summary.txt", *(files.final[p] for p in files.final)]
+        files.part(f"{sc.name}_summary.txt").write_text("\n".join(summary + [f"wrote {f}" for f in written]) + "\n")
+        files.commit()
+    print("\n".join(summary + [f"wrote {f}" for f in written]))
     if res.status == -1:  # the recordings and the table hold what was computed before the divergence
-        print(f"blade-sim: {res.message}; {len(res.t)} samples -> {csv}", file=sys.stderr)
+        print(f"blade-sim: {res.message}; {len(res.t)} samples", file=sys.stderr)
         return 1
+    return _exit_code(res)
+
+
+def _run_summary(sc, res, lift) -> list[str]:
+    T = 2 * math.pi / sc.turbine.Omega
     Om = sc.turbine.Omega
     s = res.moment_scale
     last = res.last_revolution(Om)
-    summary = [f"scenario {sc.name}: {(res.t[-1] - res.t[0]) / T:.2f} revolutions, {len(res.t)} samples"
-               + (" (interrupted)" if res.interrupted else ""),
-               f"tip flap mean {res['tip_flap'][last].mean():+.4f} m cyclic {res.cyclic('tip_flap', Om):.4f} m; "
-               f"tip lag mean {res['tip_lag'][last].mean():+.4f} m cyclic {res.cyclic('tip_lag', Om):.4f} m",
-               f"cyclic root moments / (M_b Omega^2 l^2): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f}, "
-               f"in-plane {res.cyclic('root_M_in', Om) / s:.5f} (force summation)",
-               f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW", lift.sentence()]
-    summary += [f"wrote {f}" for f in [*files, csv]]
-    (out / f"{sc.name}_summary.txt").write_text("\n".join(summary) + "\n")
-    print("\n".join(summary))
-    return _exit_code(res)
+    stop = f" ({res.message} at t = {res.t[-1]:.4f} s)" if not res.success else ""
+    return [f"scenario {sc.name}: {(res.t[-1] - res.t[0]) / T:.2f} revolutions, {len(res.t)} samples{stop}",
+            f"tip flap mean {res['tip_flap'][last].mean():+.4f} m cyclic {res.cyclic('tip_flap', Om):.4f} m; "
+            f"tip lag mean {res['tip_lag'][last].mean():+.4f} m cyclic {res.cyclic('tip_lag', Om):.4f} m",
+            f"cyclic root moments / (M_b Omega^2 l^2): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f}, "
+            f"in-plane {res.cyclic('root_M_in', Om) / s:.5f} (force summation)",
+            f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW", lift.sentence()]
 
 
 def _port(text: str) -> int:
@@ -263,12 +289,17 @@ def _run_cosim(args, path, name: str) -> int:
     FMU recording itself to MCAP; the recordings converted to .rrd, a summary per blade."""
     from pathlib import Path
 
+
+    out = Path(args.out_dir)
+    with RunFiles(out, name):
+        return _cosim_files(args, path, name, out)
+
+
+def _cosim_files(args, path, name, out) -> int:
     from fmu.cosim import run_cosim_scenario
     from viewers.mcap_reader import read_recording
     from viewers.rerun_sink import write_rrd
 
-    out = Path(args.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     blades = ("b1", "b2")
     run = run_cosim_scenario(path, out=out / f"{name}_cosim.csv", revs=args.revs, runner="master",
                              recordings={b: out / f"{name}_{b}.mcap" for b in blades})
@@ -302,14 +333,15 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("file", help="blade file or scenario file (TOML)")
     m.add_argument("--n-modes", type=_positive_int, default=None, help="modes per DOF (default: scenario's, or 1)")
     m.add_argument("--json", action="store_true", help="print per-rev frequencies and Hz as JSON")
-    m.add_argument("--plot", metavar="PNG", help="draw the mode shapes to a PNG file")
+    m.add_argument("--plot", metavar="PNG", type=out_file, help="draw the mode shapes to a PNG file")
     m.add_argument("--tol", type=float, default=1e-6, help="relative frequency convergence of the mesh (1e-6)")
     m.set_defaults(func=cmd_modes)
     s = sub.add_parser("simulate", help="time-domain simulation of a scenario, writing a table of outputs")
     s.add_argument("scenario", help="scenario file (TOML)")
-    s.add_argument("--revs", type=_positive_float, default=None, help="revolutions to run (default: the scenario's)")
-    s.add_argument("--out", metavar="FILE", help="output table (CSV; default <scenario name>_outputs.csv)")
-    s.add_argument("--plot", metavar="PNG", help="plot tip flap and lag traces and root moments")
+    s.add_argument("--revs", type=_revs, default=None, help="revolutions to run, in (0, 1e5] (default: the scenario's)")
+    s.add_argument("--out", metavar="FILE", type=out_file,
+                   help="output table (CSV; default <scenario name>_outputs.csv)")
+    s.add_argument("--plot", metavar="PNG", type=out_file, help="plot tip flap and lag traces and root moments")
     s.set_defaults(func=cmd_simulate)
     st = sub.add_parser("stability", help="Floquet stability (linear and linearized) of a scenario, or a sweep")
     st.add_argument("scenario", help="scenario file (TOML)")
@@ -317,11 +349,11 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--trimmed", action="store_true", help="trim theta_GS to constant power (133 kW) at each point")
     st.add_argument("--linear-only", action="store_true", help="skip the linearized (nonlinear) system")
     st.add_argument("--json", action="store_true", help="print the results as JSON")
-    st.add_argument("--out", metavar="CSV", help="write the sweep table")
-    st.add_argument("--plot", metavar="PNG", help="plot the sweep")
+    st.add_argument("--out", metavar="CSV", type=out_file, help="write the sweep table")
+    st.add_argument("--plot", metavar="PNG", type=out_file, help="plot the sweep")
     st.set_defaults(func=cmd_stability)
     pa = sub.add_parser("paper", help="reproduce the paper's Figs. 4-10 and its conclusions (PNG, CSV, report.md)")
-    pa.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    pa.add_argument("--out", required=True, metavar="DIR", type=out_dir, help="output folder")
     pa.add_argument("--quick", action="store_true", help="every other wind speed (for a fast look)")
     pa.add_argument("--workers", type=_positive_int, default=None, help="processes (default: all cores)")
     pa.set_defaults(func=cmd_paper)
@@ -345,8 +377,9 @@ def _register_layers(sub) -> None:
         return
     r = sub.add_parser("run", help="run a scenario, recording it to .rrd (rerun) and .mcap, with a summary")
     r.add_argument("scenario", help="scenario file (TOML)")
-    r.add_argument("--out-dir", default="out", help="folder for the recordings, the table and the summary (out)")
-    r.add_argument("--revs", type=float, default=None, help="revolutions (default: the scenario's)")
+    r.add_argument("--out-dir", default="out", type=out_dir,
+                   help="folder for the recordings, the table and the summary (out)")
+    r.add_argument("--revs", type=_revs, default=None, help="revolutions, in (0, 1e5] (default: the scenario's)")
     r.add_argument("--no-rrd", action="store_true", help="no rerun recording")
     r.add_argument("--no-mcap", action="store_true", help="no MCAP log")
     r.add_argument("--spawn", action="store_true", help="also stream to a rerun viewer it spawns")
@@ -390,6 +423,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("blade-sim: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # the machine: a full disk, a read-only file system, a vanished folder
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"blade-sim: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ the default scenario: ``scenarios/mod0_rated.toml``.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -20,7 +21,11 @@ from .integrators import METHODS
 from .model import Gust, Inputs, ModelOptions
 from .model.signals import signal
 
-__all__ = ["Scenario", "load_scenario", "load_blade_or_scenario", "scenario_from_dict", "scenario_toml"]
+__all__ = ["Scenario", "load_scenario", "load_blade_or_scenario", "scenario_from_dict", "scenario_toml",
+           "scenario_name", "plain_stem"]
+
+MAX_SAMPLES = 5_000_000  # output samples of a run: its table then takes at most 0.84 GB
+MAX_SUBSTEPS = 2_000_000_000  # integrator steps of a run: hours at most
 
 _SCHEMA = {
     "": {"blade", "name", "description", "rotor", "model", "operating", "wind", "tower_shadow", "gusts",
@@ -139,12 +144,10 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     if not isinstance(ref, str):
         raise InputError(source, "blade", "missing or not a string: a blade file path or builtin:mod0")
     blade = load_blade(resolve_blade_path(ref, base))
-    name = data.get("name", Path(source).stem)
-    if not isinstance(name, str):
-        raise InputError(source, "name", "must be a string")
+    name = scenario_name(data, source)
 
     rotor = rd.table("rotor")
-    rpm = rd.num(rotor, "rotor", "speed_rpm", PAPER.Omega * 30 / math.pi, 0.0, 200.0, "rpm", open_lo=True)
+    rpm = rd.num(rotor, "rotor", "speed_rpm", PAPER.Omega * 30 / math.pi, 1.0, 200.0, "rpm")
     if "precone_deg" in rotor:
         blade = blade.with_(precone=math.radians(rd.num(rotor, "rotor", "precone_deg", 0.0, -30.0, 30.0, "deg")))
     turbine = replace(PAPER, Omega=rpm * math.pi / 30)
@@ -226,7 +229,13 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
         output_dt = rd.num(sim, "simulation", "output_dt", 0.0, 0.0, duration, "s", open_lo=True)
     else:
         output_dt = T / rd.integer(sim, "simulation", "output_per_rev", 360, 1, 36000)
-    max_sub = math.radians(rd.num(sim, "simulation", "max_substep_deg", 1.0, 0.0, 10.0, "deg", open_lo=True))
+    if duration / output_dt > MAX_SAMPLES + 0.5:
+        raise InputError(source, f"simulation.{o_key}", f"gives {duration / output_dt:.3g} output samples over the "
+                         f"run, more than the {MAX_SAMPLES:g} allowed (a table of {MAX_SAMPLES * 21 * 8 / 1e9:.1f} GB)")
+    max_sub = math.radians(rd.num(sim, "simulation", "max_substep_deg", 1.0, 1e-3, 10.0, "deg"))
+    if duration * turbine.Omega / max_sub > MAX_SUBSTEPS:
+        raise InputError(source, "simulation.max_substep_deg", f"gives {duration * turbine.Omega / max_sub:.3g} "
+                         f"substeps over the run, more than the {MAX_SUBSTEPS:g} allowed")
     initial = rd.choice(sim, "simulation", "initial", "periodic", ("periodic", "rest"))
     method = rd.choice(sim, "simulation", "method", "etd", METHODS)
 
@@ -237,6 +246,26 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     return Scenario(name=name, source=source, text=text, blade=blade, turbine=turbine, options=options,
                     inputs=inputs, induced=induced, linear=linear, duration=duration, output_dt=output_dt,
                     max_substep=max_sub, initial=initial, method=method)
+
+
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
+
+
+def plain_stem(text: str) -> str:
+    """``text`` as a plain file stem: other characters as ``_``, at most 100, no leading ``.`` or ``-``."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", text)[:100].lstrip(".-") or "scenario"
+
+
+def scenario_name(data: dict, source: str) -> str:
+    """The scenario's ``name``: the stem of its output files, so a plain one (letters, digits, ``_-.``, not starting
+    with ``.`` or ``-``, at most 100 characters); without the key, the file's stem with other characters as ``_``."""
+    if "name" not in data:
+        return plain_stem(Path(source).stem)
+    name = data["name"]
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise InputError(source, "name", "must be a plain file stem: 1 to 100 letters, digits, '_', '-' or '.', not "
+                         f"starting with '.' or '-' (it names the output files), got {str(name)[:120]!r}")
+    return name
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -252,7 +281,7 @@ def load_blade_or_scenario(path: str | Path) -> Scenario:
     data, text = read_toml(p)
     if isinstance(data.get("blade"), dict):
         blade = blade_from_dict(data, str(path))
-        return Scenario(name=blade.name, source=str(path), text=text, blade=blade, turbine=PAPER,
+        return Scenario(name=plain_stem(blade.name), source=str(path), text=text, blade=blade, turbine=PAPER,
                         options=ModelOptions(precone=blade.precone), inputs=Inputs(), induced="momentum",
                         linear=False, duration=2 * math.pi / PAPER.Omega, output_dt=2 * math.pi / PAPER.Omega / 360,
                         max_substep=math.radians(1.0), initial="rest")

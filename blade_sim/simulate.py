@@ -28,6 +28,7 @@ from .model.kernel import rhs
 from .model.signals import INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, Input
 from .modes import DOFS
 from .periodic import periodic_solution
+from .scenario import MAX_SAMPLES
 
 __all__ = ["Simulator", "SimulationDiverged", "SimulationResult", "simulate_scenario", "simulator_for", "check_inputs",
            "DIVERGENCE_LIMIT"]
@@ -495,7 +496,11 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
     T = 2 * math.pi / scenario.turbine.Omega
     dt = scenario.output_dt
     per_chunk = max(1, int(round(T / dt)))
-    n_total = int(round(duration / dt))
+    n = duration / dt if math.isfinite(duration) and duration > 0 else -1.0
+    if not 0.5 <= n <= MAX_SAMPLES + 0.5:
+        raise InputError(scenario.source, "duration", f"{duration:g} s must give 1 to {MAX_SAMPLES:g} output steps "
+                         f"of {dt:g} s")
+    n_total = int(round(n))
     ts, vals = [np.array([sim.t])], [sim.outputs.values[None, :]]
     bar = _Progress(n_total, f"{scenario.name}", enabled=progress)
     done = 0

@@ -16,6 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .errors import InputError, read_text
 from .model.signals import INPUT_NAMES, INPUT_UNITS, OUTPUT_NAMES, OUTPUT_UNITS, state_names
 
 __all__ = ["RunInfo", "SampleBatch", "Sink", "MemorySink", "run_info"]
@@ -129,10 +130,9 @@ def run_info(scenario, model, n_stations: int = 41) -> RunInfo:
     blade_text = ""
     src = getattr(scenario.blade, "source", "")
     try:
-        with open(src, encoding="utf-8") as f:
-            blade_text = f.read()
-    except OSError:
-        pass
+        blade_text = read_text(src) if src else ""
+    except InputError:
+        pass  # a blade not from a file
     N = model.n_modes
     states = state_names(N)
     xb = np.linspace(0.0, 1.0, n_stations)

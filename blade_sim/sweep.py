@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, NumericalError
+from .errors import InputError, NumericalError, read_toml
 
 __all__ = ["SweepResult", "sweep", "parse_sweep", "scenario_with", "analyze_point", "analyze_points", "SWEEP_NAMES",
            "CROSSING_WARN"]
@@ -259,11 +259,10 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
     where they are spawned), they run on a process pool over the machine's cores in chunks of about 50 ms of work,
     otherwise here too.
     n_steps: Magnus steps per revolution (``blade_sim.stability``)."""
-    text = Path(scenario_path).read_text()
+    parsed, text = read_toml(scenario_path)
     source = str(scenario_path)
     values = [float(v) for v in np.atleast_1d(values)]
     # validate every point before starting workers: bad values fail at once, with their name
-    parsed = tomllib.loads(text)
     scenarios = [scenario_with(text, source, name, v, parsed) for v in values]
     rows: list = [None] * len(values)
     show = progress and sys.stderr.isatty()

@@ -3,8 +3,14 @@ line (``blade_sim/cli.py``, the application layer; the library itself never impo
 
 from __future__ import annotations
 
+from blade_sim.run_files import out_dir, out_file
+
 from .defaults import DEFAULTS
 
+
+def _fmu_dest(text: str) -> str:
+    """``fmu build -o``: an .fmu file (its folder must exist) or a folder (made if need be)."""
+    return out_file(text) if text.endswith(".fmu") else out_dir(text)
 
 def _build(args) -> int:
     from .build import build_fmu
@@ -52,7 +58,7 @@ def register(sub) -> None:
     fm = sub.add_parser("fmu", help="the FMI 2.0 co-simulation FMU of the blade")
     fsub = fm.add_subparsers(dest="fmu_command", required=True)
     b = fsub.add_parser("build", help="build BladeSim.fmu (blade_sim inside its resources) and its cross-check files")
-    b.add_argument("-o", "--output", default="BladeSim.fmu", metavar="PATH", help="FMU file or folder")
+    b.add_argument("-o", "--output", default="BladeSim.fmu", metavar="PATH", type=_fmu_dest, help="FMU file or folder")
     b.add_argument("--no-validate", action="store_true", help="skip fmpy's validation")
     b.add_argument("--no-crosscheck", action="store_true", help="skip BladeSim_in/_ref.csv, _ref.opt")
     b.add_argument("--warm-cache", action="store_true", help="instantiate the FMU once in a fresh interpreter, so "
@@ -60,7 +66,7 @@ def register(sub) -> None:
                    "of a host then takes about a second instead of compiling)")
     b.set_defaults(func=_build)
     s = fsub.add_parser("ssp", help="build the two-bladed rotor + tower + controller system (SSP)")
-    s.add_argument("-o", "--output", default="Mod0Rotor.ssp", metavar="PATH", help="SSP file")
+    s.add_argument("-o", "--output", default="Mod0Rotor.ssp", metavar="PATH", type=out_file, help="SSP file")
     s.add_argument("--stop", type=float, default=DEFAULTS.experiment["stop"], help="default experiment stop time, s")
     s.set_defaults(func=_ssp)
     c = sub.add_parser("cosim", help="co-simulate an SSP (our master, or fmpy's SSP runner)")
@@ -70,5 +76,5 @@ def register(sub) -> None:
     c.add_argument("--runner", choices=("master", "fmpy"), default=None, help="our master (default) or fmpy's")
     c.add_argument("--scheme", choices=("jacobi", "gauss-seidel"), default=None, help="master's coupling order")
     c.add_argument("--loop-iterations", type=int, default=None, help="fixed-point iterations of the added-mass loop")
-    c.add_argument("--out", metavar="CSV", help="write every signal")
+    c.add_argument("--out", metavar="CSV", type=out_file, help="write every signal")
     c.set_defaults(func=_cosim)

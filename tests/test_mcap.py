@@ -259,7 +259,7 @@ def test_sigint_and_sigterm_close_the_file_with_its_summary(tmp_path, sig, code)
                              str(out), "--no-rrd"], cwd=str(tmp_path), env=_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     try:
-        _wait_for_chunks(proc, out / "mod0_rated.mcap", 3)
+        _wait_for_chunks(proc, out / "mod0_rated.mcap.part", 3)  # written under its temporary name
         proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
@@ -267,12 +267,12 @@ def test_sigint_and_sigterm_close_the_file_with_its_summary(tmp_path, sig, code)
             proc.kill()
             proc.wait()
     assert proc.returncode == code, stderr.decode()[-2000:]
-    assert "(interrupted)" in stdout.decode()
+    assert f"(interrupted by {signal.Signals(sig).name} at t = " in stdout.decode()
     rec = read_recording(out / "mod0_rated.mcap")
     assert rec.complete
     table = np.loadtxt(out / "mod0_rated_outputs.csv", delimiter=",", skiprows=1)
     assert len(table) == len(rec) > 3 / load_scenario(DEFAULT).output_dt
-    np.testing.assert_allclose(table[:, 0], rec.batch.t, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(table[:, 0], rec.batch.t, rtol=1e-9, atol=1e-9)  # the table: 10 digits
     np.testing.assert_allclose(table[:, 1:], rec.batch.outputs, rtol=1e-6, atol=1e-9)
 
 
