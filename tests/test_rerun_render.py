@@ -12,6 +12,7 @@ import io
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -51,6 +52,28 @@ def _rerun_cli():
 
 def _log(path) -> str:
     return ANSI.sub("", Path(path).read_text(errors="replace"))
+
+
+def _stop(proc, timeout=10.0):
+    """End the viewer and wait for it: its whole process group (``rerun`` is a Python shim that starts the viewer's
+    binary as its child, which ending the shim alone would leave running)."""
+    if os.name != "posix":
+        proc.terminate()
+        proc.wait(timeout)
+        return
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            proc.poll()  # reaps the shim
+            try:
+                os.killpg(proc.pid, 0)  # anyone left in the group?
+            except ProcessLookupError:
+                return
+            time.sleep(0.1)
 
 
 def _connect(proc, log_path, timeout=90.0):
@@ -101,7 +124,8 @@ def rendered(request, recording, tmp_path_factory):
     with open(log_path, "wb") as log:
         proc = subprocess.Popen([cli, "--headless", "--bind", "127.0.0.1", "--port", "0", "--window-size",
                                  f"{size[0]}x{size[1]}", "--hide-welcome-screen"], stdin=subprocess.DEVNULL,
-                                stdout=log, stderr=subprocess.STDOUT, env=env, cwd=d)
+                                stdout=log, stderr=subprocess.STDOUT, env=env, cwd=d,
+                                start_new_session=os.name == "posix")
     try:
         viewer = _connect(proc, log_path)
         viewer.open(str(recording.resolve()))
@@ -123,12 +147,7 @@ def rendered(request, recording, tmp_path_factory):
         return {"size": size, "state": state, "window": np.asarray(Image.open(io.BytesIO(png)).convert("RGB")),
                 "views": views, "dir": d}
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        _stop(proc)
 
 
 def near(img, rgb, tol=40):
