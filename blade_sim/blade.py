@@ -162,12 +162,12 @@ def _check_arrays(b: Blade) -> None:
     if n < 2:
         raise InputError(src, "stations.r", "needs at least 2 stations (root and tip)")
     if b.r[0] != 0.0:
-        raise InputError(src, "stations.r[0]", f"must be 0 (the root), got {b.r[0]!r}")
+        raise InputError(src, "stations.r[0]", f"must be 0 (the root), got {float(b.r[0])!r}")
     d = np.diff(b.r)
     if np.any(d <= 0):
         k = int(np.argmax(d <= 0)) + 1
         raise InputError(src, f"stations.r[{k}]",
-                         f"stations must be strictly increasing, got {b.r[k - 1]!r} then {b.r[k]!r}")
+                         f"stations must be strictly increasing, got {float(b.r[k - 1])!r} then {float(b.r[k])!r}")
     for f in Blade.FIELDS:
         a = getattr(b, f)
         if a.shape != (n,):
@@ -177,17 +177,17 @@ def _check_arrays(b: Blade) -> None:
             raise InputError(src, f"stations.{f}[{k}]", "must be a finite number")
         if f in _POSITIVE and np.any(a <= 0):
             k = int(np.argmax(a <= 0))
-            raise InputError(src, f"stations.{f}[{k}]", f"must be > 0, got {a[k]!r}")
+            raise InputError(src, f"stations.{f}[{k}]", f"must be > 0, got {float(a[k])!r}")
         if f in _NONNEGATIVE and np.any(a < 0):
             k = int(np.argmax(a < 0))
-            raise InputError(src, f"stations.{f}[{k}]", f"must be >= 0, got {a[k]!r}")
+            raise InputError(src, f"stations.{f}[{k}]", f"must be >= 0, got {float(a[k])!r}")
     if np.any(b.k_m1 >= b.k_m):
         k = int(np.argmax(b.k_m1 >= b.k_m))
-        raise InputError(src, f"stations.k_m1[{k}]", f"must be < k_m ({b.k_m[k]!r}), got {b.k_m1[k]!r}")
+        raise InputError(src, f"stations.k_m1[{k}]", f"must be < k_m ({float(b.k_m[k])!r}), got {float(b.k_m1[k])!r}")
     if np.any(np.abs(b.twist) > math.radians(90.0)):
         k = int(np.argmax(np.abs(b.twist) > math.radians(90.0)))
         raise InputError(src, f"stations.twist_deg[{k}]",
-                         f"must lie in [-90, 90] deg, got {math.degrees(b.twist[k])!r}")
+                         f"must lie in [-90, 90] deg, got {math.degrees(float(b.twist[k]))!r}")
     _check_scalars(b)
 
 
@@ -201,13 +201,13 @@ def _check_scalars(b: Blade) -> None:
 
 def _number(src: str, field: str, v) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(src, field, f"must be a number, got {type(v).__name__} {v!r}")
+        raise InputError(src, field, f"must be a number, got {type(v).__name__} {repr(v)[:80]}")
     return float(v)
 
 
 def _numbers(src: str, field: str, v) -> np.ndarray:
     if not isinstance(v, list):
-        raise InputError(src, field, f"must be a list of numbers, got {type(v).__name__} {v!r}")
+        raise InputError(src, field, f"must be a list of numbers, got {type(v).__name__} {repr(v)[:80]}")
     return np.array([_number(src, f"{field}[{i}]", x) for i, x in enumerate(v)], dtype=float)
 
 
@@ -252,10 +252,16 @@ def blade_from_dict(data: dict, source: str = "<blade>") -> Blade:
             vals[k] = np.full(2, v)
         # messages for the short form name its own table
         try:
-            return _assemble(name, r, vals, hub_offset, precone, src)
+            b = _assemble(name, r, vals, hub_offset, precone, src)
         except InputError as e:
             raise InputError(src, e.field.replace("stations.", "uniform.").split("[")[0], e.rule) from None
-    return _assemble(name, r, vals, hub_offset, precone, src)
+        _check_ranges(b, "uniform")
+        return b
+    if len(r) > MAX_STATIONS:
+        raise InputError(src, "stations.r", f"has {len(r)} stations, more than the {MAX_STATIONS} allowed")
+    b = _assemble(name, r, vals, hub_offset, precone, src)
+    _check_ranges(b, "stations")
+    return b
 
 
 def _table(src, data: dict, name: str, first: str) -> dict:
@@ -271,10 +277,40 @@ def _table(src, data: dict, name: str, first: str) -> dict:
     return t
 
 
+# the ranges a blade file's values must lie in (SI): far beyond any real blade (Mod-0: 17.8 m, 26-77 kg/m, EI_flap
+# 2e6-6e7 N m^2; a 120 m blade: about 1e3 kg/m, 1e11 N m^2 at its root), so that a typing error is caught and every
+# value stays where the model's numbers are meaningful and finite
+MAX_STATIONS = 500
+RANGES = {"length": (0.1, 300.0, "m"), "hub_offset": (0.0, 100.0, "m"), "mass": (1e-3, 1e5, "kg/m"),
+          "EI_flap": (1e-3, 1e13, "N m^2"), "EI_lag": (1e-3, 1e13, "N m^2"), "GJ": (1e-3, 1e13, "N m^2"),
+          "k_m": (1e-6, 50.0, "m"), "k_m1": (0.0, 50.0, "m"), "chord": (0.0, 50.0, "m"), "x_A": (-50.0, 50.0, "m")}
+
+
+def _check_ranges(b: Blade, table: str) -> None:
+    src = b.source
+    if len(b.r) > MAX_STATIONS:
+        raise InputError(src, f"{table}.r", f"has {len(b.r)} stations, more than the {MAX_STATIONS} allowed")
+    for key, v in (("length", b.length), ("hub_offset", b.hub_offset)):
+        lo, hi, unit = RANGES[key]
+        if not lo <= v <= hi:
+            field = "blade.hub_offset" if key == "hub_offset" else f"{table}." + ("length" if table == "uniform"
+                                                                                    else f"r[{len(b.r) - 1}]")
+            raise InputError(src, field, f"{key} must lie in [{lo:g}, {hi:g}] {unit}, got {float(v)!r}")
+    for key, (lo, hi, unit) in RANGES.items():
+        if key in ("length", "hub_offset"):
+            continue
+        a = np.asarray(getattr(b, key), dtype=float)
+        bad = np.flatnonzero((a < lo) | (a > hi))
+        if len(bad):
+            k = int(bad[0])
+            field = f"uniform.{key}" if table == "uniform" else f"stations.{key}[{k}]"
+            raise InputError(src, field, f"must lie in [{lo:g}, {hi:g}] {unit}, got {float(a[k])!r}")
+
+
 def _assemble(name, r, vals, hub_offset, precone, src) -> Blade:
     k = _nonzero_x_II(vals["x_II"])
     if k is not None:  # a file's error names it (the Blade itself would raise a plain ValueError)
-        raise InputError(src, f"stations.x_II[{k}]", f"{X_II_RULE}, got {vals['x_II'][k]!r}")
+        raise InputError(src, f"stations.x_II[{k}]", f"{X_II_RULE}, got {float(vals['x_II'][k])!r}")
     twist = np.radians(vals.pop("twist_deg"))
     b = Blade(name=name, r=r, twist=twist, hub_offset=hub_offset, precone=precone, source=src, **vals)
     _check_arrays(b)

@@ -29,6 +29,22 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _n_modes(text: str) -> int:
+    """--n-modes: the range of the scenario key model.n_modes."""
+    v = _positive_int(text)
+    if v > 10:
+        raise argparse.ArgumentTypeError(f"must be at most 10, got {v}")
+    return v
+
+
+def _tol(text: str) -> float:
+    """--tol of modes: below 1e-10 the mesh would be refined past the precision of double arithmetic."""
+    v = _positive_float(text)
+    if not 1e-10 <= v <= 0.1:
+        raise argparse.ArgumentTypeError(f"must lie in [1e-10, 0.1], got {text!r}")
+    return v
+
+
 def cmd_modes(args) -> int:
     from .modes import DOFS, solve_modes
     from .scenario import load_blade_or_scenario
@@ -331,10 +347,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     m = sub.add_parser("modes", help="uncoupled rotating mode frequencies and shapes of a blade or scenario file")
     m.add_argument("file", help="blade file or scenario file (TOML)")
-    m.add_argument("--n-modes", type=_positive_int, default=None, help="modes per DOF (default: scenario's, or 1)")
+    m.add_argument("--n-modes", type=_n_modes, default=None, help="modes per DOF, 1 to 10 (default: scenario's, or 1)")
     m.add_argument("--json", action="store_true", help="print per-rev frequencies and Hz as JSON")
     m.add_argument("--plot", metavar="PNG", type=out_file, help="draw the mode shapes to a PNG file")
-    m.add_argument("--tol", type=float, default=1e-6, help="relative frequency convergence of the mesh (1e-6)")
+    m.add_argument("--tol", type=_tol, default=1e-6,
+                   help="relative frequency convergence of the mesh, in [1e-10, 0.1] (1e-6)")
     m.set_defaults(func=cmd_modes)
     s = sub.add_parser("simulate", help="time-domain simulation of a scenario, writing a table of outputs")
     s.add_argument("scenario", help="scenario file (TOML)")
@@ -405,7 +422,14 @@ def _unavailable(who, e) -> int:
 _OWN_PACKAGES = {"blade_sim", "fmu", "viewers"}
 
 
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"blade-sim: warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
+    import warnings
+
+    warnings.formatwarning = _one_line_warning  # a warning is one line, without the Python source line
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

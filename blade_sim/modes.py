@@ -223,6 +223,23 @@ def _scatter_index(n_el: int) -> np.ndarray:
     return (idx[:, :, None] * ndof + idx[:, None, :]).ravel()
 
 
+_DENSE_MAX = 600  # free DOFs up to which the dense solver is used (every shipped blade's converged mesh)
+
+
+def _lowest_sparse(K, M, n_modes):
+    """(mu, vectors) as the dense branch gives them (mu = 1/lam ascending, the lowest lam last), by shift-invert
+    Lanczos about lam = 0 on the banded K, M; LinAlgError if K is not positive definite."""
+    import scipy.sparse
+    import scipy.sparse.linalg
+
+    Ks, Ms = scipy.sparse.csc_matrix(K), scipy.sparse.csc_matrix(M)
+    lam, vec = scipy.sparse.linalg.eigsh(Ks, k=n_modes, M=Ms, sigma=0.0, which="LM")
+    if np.any(lam <= 0):
+        raise np.linalg.LinAlgError("K is not positive definite")
+    order = np.argsort(lam)[::-1]  # descending lam: ascending mu
+    return 1.0 / lam[order], vec[:, order]
+
+
 def _solve_dof(dof, basis, props_q, tension_q, omega, precone, n_modes, theta_q):
     m = props_q["mass"]
     zero = np.zeros_like(m)
@@ -243,10 +260,15 @@ def _solve_dof(dof, basis, props_q, tension_q, omega, precone, n_modes, theta_q)
     if n_modes > n_free:
         raise InputError("modes", "n_modes", f"at most {n_free} modes on this mesh, asked for {n_modes}")
     # The lowest eigenvalues of K x = lam M x are found as the largest of M x = (1/lam) K x: far less roundoff on
-    # fine meshes (K's condition number grows like n^4). It needs K positive definite, i.e. a stable blade.
+    # fine meshes (K's condition number grows like n^4). It needs K positive definite, i.e. a stable blade. On a
+    # large mesh (a finely tabulated blade) the same by sparse shift-invert Lanczos about 0: K and M are banded,
+    # so that each doubling costs O(n), not a dense O(n^3) solve.
     try:
-        mu, vec = scipy.linalg.eigh(Mf, Kf, subset_by_index=[n_free - n_modes, n_free - 1], driver="gvx",
-                                    check_finite=False)
+        if n_free <= _DENSE_MAX:
+            mu, vec = scipy.linalg.eigh(Mf, Kf, subset_by_index=[n_free - n_modes, n_free - 1], driver="gvx",
+                                        check_finite=False)
+        else:
+            mu, vec = _lowest_sparse(Kf, Mf, n_modes)
     except np.linalg.LinAlgError:
         lam0 = scipy.linalg.eigh(Kf, Mf, eigvals_only=True, subset_by_index=[0, 0])[0]
         raise InputError("modes", dof,

@@ -233,6 +233,9 @@ class SweepResult:
                 f.write(",".join(f"{v:.8g}" if isinstance(v, float) else str(v) for v in vals) + "\n")
 
 
+MAX_POINTS = 10000  # points of one sweep: hours of Floquet analyses at most
+
+
 def parse_sweep(spec: str) -> tuple[str, np.ndarray]:
     """NAME=START:STOP:COUNT -> (name, values)."""
     try:
@@ -241,8 +244,8 @@ def parse_sweep(spec: str) -> tuple[str, np.ndarray]:
         start, stop, count = float(a), float(b), int(n)
     except ValueError:
         raise InputError("--sweep", spec, "must be NAME=START:STOP:COUNT, e.g. V0_over_tip_speed=0.05:0.4:8") from None
-    if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
-        raise InputError("--sweep", spec, "COUNT must be >= 1 and START, STOP finite")
+    if not (1 <= count <= MAX_POINTS) or not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputError("--sweep", spec, f"COUNT must lie in [1, {MAX_POINTS}] and START, STOP be finite")
     _locate(name.strip())
     return name.strip(), np.linspace(start, stop, count)
 

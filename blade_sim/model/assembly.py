@@ -249,20 +249,21 @@ def _apparent_mass_coefficients(kd: KernelData) -> np.ndarray:
 
 
 def _span_integral_from(blade, x: np.ndarray, f) -> np.ndarray:
-    """int_x^l f(s) ds for a function f smooth within each station interval (8-point Gauss per piece)."""
+    """int_x^l f(s) ds for a function f (of an array) smooth within each station interval: 8-point Gauss on the
+    part of x's interval beyond x, plus the whole intervals beyond it (summed once from the tip)."""
     gx, gw = np.polynomial.legendre.leggauss(8)
-    out = np.empty(len(x))
     r = blade.r
-    for i, xi in enumerate(x):
-        total = 0.0
-        for a_, b_ in zip(r[:-1], r[1:]):
-            lo = max(a_, xi)
-            if b_ <= lo:
-                continue
-            s = lo + 0.5 * (b_ - lo) * (gx + 1)
-            total += 0.5 * (b_ - lo) * float(gw @ f(s))
-        out[i] = total
-    return out
+    a, b = r[:-1], r[1:]
+
+    def gauss(lo, hi):
+        s = lo[:, None] + 0.5 * (hi - lo)[:, None] * (gx + 1)
+        return 0.5 * (hi - lo) * (f(s.ravel()).reshape(s.shape) @ gw)
+
+    tail = np.concatenate([np.cumsum(gauss(a, b)[::-1])[::-1], [0.0]])  # tail[k] = int_{r_k}^l
+    x = np.asarray(x, dtype=float)
+    k = np.clip(np.searchsorted(r, x, side="right") - 1, 0, len(a) - 1)  # the interval holding x
+    lo = np.minimum(np.maximum(x, a[k]), b[k])
+    return gauss(lo, b[k]) + tail[k + 1]
 
 
 def _cumulative_from_tip(x: np.ndarray, w: np.ndarray, f: np.ndarray) -> np.ndarray:
