@@ -161,6 +161,9 @@ def _check_arrays(b: Blade) -> None:
     n = len(b.r)
     if n < 2:
         raise InputError(src, "stations.r", "needs at least 2 stations (root and tip)")
+    if not np.all(np.isfinite(b.r)):
+        k = int(np.argmax(~np.isfinite(b.r)))
+        raise InputError(src, f"stations.r[{k}]", f"must be a finite number, got {float(b.r[k])!r}")
     if b.r[0] != 0.0:
         raise InputError(src, "stations.r[0]", f"must be 0 (the root), got {float(b.r[0])!r}")
     d = np.diff(b.r)

@@ -107,6 +107,13 @@ def _duration(args, sc):
 
 
 def cmd_simulate(args) -> int:
+    from .stop import stop_on_signals
+
+    with stop_on_signals():  # from the start: a signal during the set-up stops the run at its first revolution
+        return _simulate(args)
+
+
+def _simulate(args) -> int:
     from .scenario import load_scenario
     from .simulate import simulate_scenario
 
@@ -125,7 +132,7 @@ def cmd_simulate(args) -> int:
     s = res.moment_scale
     n_rev = (res.t[-1] - res.t[0]) / T
     print(f"{sc.name}: {n_rev:.2f} revolutions, {len(res.t)} samples -> {out}"
-          + ("  (interrupted)" if res.interrupted else ""))
+          + (f"  ({res.message} at t = {res.t[-1]:.4f} s)" if res.interrupted else ""))
     last = res.last_revolution(Om)
     print(f"last revolution: tip flap mean {res['tip_flap'][last].mean():+.4f} m, "
           f"cyclic {res.cyclic('tip_flap', Om):.4f} m;"
@@ -216,16 +223,20 @@ def cmd_stability(args) -> int:
 def cmd_run(args) -> int:
     """``blade-sim run``: a scenario recorded to .rrd and .mcap with its table and summary; the co-simulation
     scenario (a ``[cosimulation]`` table) through ``fmu.cosim.run_cosim_scenario``."""
-    from pathlib import Path
-
     from .errors import read_toml
+    from .stop import stop_on_signals
 
     path = Path(args.scenario)
     data, _ = read_toml(path)
-    if "cosimulation" in data:
+    if "cosimulation" in data:  # the co-simulation master's loop does not check a stop request: Ctrl-C as usual
         from .scenario import scenario_name
 
         return _run_cosim(args, path, scenario_name(data, str(path)))
+    with stop_on_signals():  # from the start: a signal during the set-up stops the run at its first revolution
+        return _run(args, path)
+
+
+def _run(args, path) -> int:
     from .scenario import load_scenario
     from .simulate import simulate_scenario
 

@@ -22,21 +22,33 @@ class StopRequest:
         return self.signal is not None
 
 
+_active: StopRequest | None = None  # the request of the outermost block, shared by the blocks within it
+
+
 @contextmanager
 def stop_on_signals():
-    """Within the block, SIGINT and SIGTERM set the yielded StopRequest instead of ending the process. Only in the
-    main thread, and only where Python's default handlers are installed (a host's own handlers stay)."""
+    """Within the block, SIGINT and SIGTERM set the yielded StopRequest instead of ending the process (a second
+    Ctrl-C raises KeyboardInterrupt: the user insists). Only in the main thread, and only where Python's default
+    handlers are installed (a host's own handlers stay). Nested blocks share the outermost block's request."""
+    global _active
+    if _active is not None:
+        yield _active
+        return
     req = StopRequest()
     old = {}
     if threading.current_thread() is threading.main_thread():
         def handler(signum, frame):
+            if req.signal is not None and signum == signal.SIGINT:
+                raise KeyboardInterrupt
             req.signal = req.signal or signal.Signals(signum).name
 
         for s in (signal.SIGINT, signal.SIGTERM):
             if signal.getsignal(s) in (signal.default_int_handler, signal.SIG_DFL):
                 old[s] = signal.signal(s, handler)
+    _active = req
     try:
         yield req
     finally:
+        _active = None
         for s, h in old.items():
             signal.signal(s, h)
