@@ -475,6 +475,18 @@ def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 
     return sim
 
 
+def _close_all(sinks) -> None:
+    """Close every sink, also when one fails (then the first failure is raised after the others are closed)."""
+    error = None
+    for s in sinks:
+        try:
+            s.close()
+        except Exception as e:  # noqa: BLE001 - re-raised below
+            error = error or e
+    if error is not None:
+        raise error
+
+
 def simulate_scenario(scenario, duration: float | None = None, progress: bool = True,
                       sinks: tuple = ()) -> SimulationResult:
     """Run a scenario (its duration, or ``duration`` s) and return the recorded outputs.
@@ -534,8 +546,7 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
             status, message = 1, "interrupted"
         finally:
             bar.close()
-            for s in sinks:
-                s.close()
+            _close_all(sinks)
     m = sim.model
     return SimulationResult(t=np.concatenate(ts), values=np.concatenate(vals), names=OUTPUT_NAMES,
                             units=OUTPUT_UNITS, moment_scale=m.turbine.M_b * m.Omega**2 * m.blade.length**2,

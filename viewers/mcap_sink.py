@@ -16,6 +16,7 @@ of ours), and the signal names stay as they are (ROS 2 allows only lowercase fie
 
 from __future__ import annotations
 
+import errno
 import math
 from pathlib import Path
 
@@ -85,7 +86,7 @@ class McapSink:
         self.scene_per_rev, self.scene_points, self.display_scale = scene_per_rev, scene_points, float(display_scale)
         self.server = None  # the foxglove WebSocketServer while serving
         self._writer = self._last_t = None
-        self._closed = False
+        self._closed = self._failed = False
 
     # --- Sink protocol ---
     def open(self, info) -> None:
@@ -153,7 +154,7 @@ class McapSink:
         tl = tn.tolist()
         for a, b in zip(cuts[:-1], cuts[1:]):
             if self._writer is not None and self._flushed_key is not None and keys[a] != self._flushed_key:
-                self._writer.flush()
+                self._call(self._writer.flush)
             self._flushed_key = keys[a]
             for i in range(a, b):
                 log(raw[i * L:(i + 1) * L], tl[i], None)
@@ -166,11 +167,25 @@ class McapSink:
         self._closed = True
         w, s, self._writer, self.server = self._writer, self.server, None, None
         try:
-            if w is not None:
-                w.close()  # the summary, the footer
+            if w is not None and self._failed:
+                try:  # it fails again, but here rather than in the SDK's finalizer (which prints the error)
+                    w.close()
+                except RuntimeError:
+                    pass
+            elif w is not None:
+                self._call(w.close)  # the summary, the footer
         finally:
             if s is not None:
                 s.stop()
+
+    def _call(self, f):
+        """A call of the SDK's writer; its I/O failure (a full disk, a vanished folder) as one OSError naming the
+        file. The file then reads back up to its last flushed chunk; close() does not write to it again."""
+        try:
+            return f()
+        except RuntimeError as e:
+            self._failed = True
+            raise OSError(errno.EIO, f"cannot write the recording ({str(e).splitlines()[0]})", self.path) from None
 
     def __enter__(self):
         return self
