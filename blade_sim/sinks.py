@@ -11,6 +11,7 @@ Units: SI; time t in s; psi in rad; the modal state q in the nondimensional coor
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -54,6 +55,25 @@ class RunInfo:
     lag: np.ndarray
     torsion: np.ndarray
     extra: dict = field(default_factory=dict)
+
+    def axis_points(self, psi, q, points: int = 11, scale: float = 1.0) -> np.ndarray:
+        """The deflected elastic axis drawn by the recorders: (n, K, 3) ground-frame points (X down, Y lateral,
+        Z downwind, hub centre at 0; ``blade_sim.model.frames.position``) at azimuths psi (n,) and states q (n, 6N),
+        at ``points`` of the xbar stations spread evenly from root to tip (K of them, both ends included), the
+        deflections times ``scale``."""
+        from .model.frames import position
+        from .model.jit import plain
+
+        K0, N = len(self.xbar), int(self.n_modes)
+        sel = np.arange(K0) if points >= K0 else np.unique(np.rint(np.linspace(0.0, K0 - 1, points)).astype(int))
+        l = float(self.length)
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        w = scale * l * (q[:, :N] @ np.asarray(self.flap, dtype=float).reshape(N, -1)[:, sel])
+        v = -scale * l * (q[:, N:2 * N] @ np.asarray(self.lag, dtype=float).reshape(N, -1)[:, sel])
+        psi = np.atleast_1d(np.asarray(psi, dtype=float))[:, None]
+        X, Y, Z = plain(position)(np.asarray(self.xbar, dtype=float)[sel] * l, v, w, np.cos(psi), np.sin(psi),
+                                  math.cos(self.precone), math.sin(self.precone), float(self.hub_offset))
+        return np.stack(np.broadcast_arrays(X, Y, Z), axis=-1)
 
 
 @dataclass(frozen=True, eq=False)

@@ -23,12 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from blade_sim.errors import InputError
-from blade_sim.model.frames import position
-from blade_sim.model.jit import plain
 
 from .recording import FORMAT, SAMPLE_SCHEMA, SAMPLE_TOPIC, SCENE_TOPIC, info_metadata, sample_fields, sample_schema
 
-__all__ = ["McapSink", "scene_stations", "LAYOUT"]
+__all__ = ["McapSink", "LAYOUT"]
 
 LAYOUT = Path(__file__).with_name("foxglove_layout.json")  # the Foxglove layout for these recordings
 
@@ -36,14 +34,6 @@ _NS = 1_000_000_000
 _Q45 = math.sqrt(0.5)
 SCENE_FRAME = ("world: Z up, X downwind, origin at the tower base; hub at z = H; the blade is drawn in the hub "
                "frame (X down, Y lateral, Z downwind), rotated into the world by the lines' pose")
-
-
-def scene_stations(K: int, points: int) -> np.ndarray:
-    """The indexes (into RunInfo.xbar, K stations) of the scene's points: ``points`` of them spread evenly from the
-    root to the tip, both included (all K when points >= K)."""
-    if points >= K:
-        return np.arange(K)
-    return np.unique(np.rint(np.linspace(0.0, K - 1, points)).astype(np.int64))
 
 
 def _check(name, v, ok, rule):
@@ -197,13 +187,8 @@ class McapSink:
     def _scene_setup(self, info) -> None:
         import foxglove.messages as fm
 
-        self._N = N = int(info.n_modes)
-        sel = scene_stations(len(info.xbar), self.scene_points)
-        l, e1, bp, H = float(info.length), float(info.hub_offset), float(info.precone), float(info.hub_height)
-        self._x0 = np.asarray(info.xbar, dtype=float)[sel] * l
-        self._w_of_g = self.display_scale * l * np.asarray(info.flap, dtype=float).reshape(N, -1)[:, sel]
-        self._v_of_h = -self.display_scale * l * np.asarray(info.lag, dtype=float).reshape(N, -1)[:, sel]
-        self._e1, self._cb, self._sb = e1, math.cos(bp), math.sin(bp)
+        l, e1, H = float(info.length), float(info.hub_offset), float(info.hub_height)
+        self._info, self._e1 = info, e1
         self._hub_pose = fm.Pose(position=fm.Vector3(z=H), orientation=fm.Quaternion(y=_Q45, w=_Q45))
         d_hub, d_tower, self._thick = max(1.2 * e1, 0.05 * l), max(0.04 * H, 0.05 * l), max(0.02 * l, 0.05)
         self._fixed = dict(
@@ -223,14 +208,13 @@ class McapSink:
         return np.flatnonzero(k != prev)
 
     def _log_scene(self, tn: int, row: np.ndarray) -> None:
-        fm, N = self._fm, self._N
-        psi, q = row[1], row[-6 * N:]
-        w, v = q[:N] @ self._w_of_g, q[N:2 * N] @ self._v_of_h
-        cp, sp = math.cos(psi), math.sin(psi)
-        X, Y, Z = plain(position)(self._x0, v, w, cp, sp, self._cb, self._sb, self._e1)
-        if not (np.isfinite(X).all() and np.isfinite(Y).all() and np.isfinite(Z).all()):
+        fm = self._fm
+        psi = row[1]
+        P = self._info.axis_points(psi, row[-len(self._info.state_names):], self.scene_points, self.display_scale)[0]
+        if not np.isfinite(P).all():
             return
-        pts = [fm.Point3(x=x, y=y, z=z) for x, y, z in zip(X.tolist(), Y.tolist(), Z.tolist())]
+        cp, sp = math.cos(psi), math.sin(psi)
+        pts = [fm.Point3(x=x, y=y, z=z) for x, y, z in P.tolist()]
         arm = [fm.Point3(), fm.Point3(x=self._e1 * cp, y=self._e1 * sp)]
         lines = [fm.LinePrimitive(type=fm.LinePrimitiveLineType.LineStrip, pose=self._hub_pose,
                                   thickness=self._thick, points=p, color=fm.Color(r=r, g=g, b=b, a=1.0))

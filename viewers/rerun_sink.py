@@ -34,10 +34,7 @@ import warnings
 
 import numpy as np
 
-from blade_sim.model.frames import position
-from blade_sim.model.jit import plain
-
-__all__ = ["RerunSink", "write_rrd", "strip_stations", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
+__all__ = ["RerunSink", "write_rrd", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
 # entity -> its series: (output name, series label), one instance of Scalars each; the units are in the view names.
 # One entity per time-series view, so that a view's legend lists that view's series only (a sample is a row of
@@ -167,18 +164,6 @@ class RerunSink:
         self._entities = list(SCALAR_ENTITIES)
         self._cols = [names.index(o) for series in SCALAR_ENTITIES.values() for o, _ in series]
         self._widths = [len(series) for series in SCALAR_ENTITIES.values()]
-        self._N = int(info.n_modes)
-        l = float(info.length)
-        xbar = np.asarray(info.xbar, dtype=float)
-        self._stations = sel = strip_stations(len(xbar), self.strip_points)
-        self._x0 = xbar[sel] * l  # (K,)
-        self._flap = l * np.asarray(info.flap, dtype=float).reshape(self._N, -1)[:, sel]  # (N, K): w = g @ flap
-        self._lag = -l * np.asarray(info.lag, dtype=float).reshape(self._N, -1)[:, sel]  # v = h @ lag
-        self._cb, self._sb = math.cos(info.precone), math.sin(info.precone)
-        self._e1 = float(info.hub_offset)
-        sc = self.display_scale
-        self._flap_s, self._lag_s = sc * self._flap, sc * self._lag
-        self._ends_x = np.array([0.0, self._x0[-1]])  # undeformed axis: root and tip
         self._static(info)
 
     def write(self, batch) -> None:
@@ -216,7 +201,7 @@ class RerunSink:
         scal = cat(np.asarray(b.outputs, dtype=float)[:, self._cols] for _, b in buf)
         # decimated 3D strips: global sample indices k with k % strip_every == 0
         sel = np.arange((-buf[0][0]) % self.strip_every, len(t), self.strip_every)
-        qs = cat(np.asarray(b.states, dtype=float)[:, :2 * self._N] for _, b in buf)[sel]
+        qs = cat(np.asarray(b.states, dtype=float) for _, b in buf)[sel]
         ts, ps = t[sel], psi[sel]
         for a in range(0, len(t), _MAX_ROWS):
             self._send_scalars(t[a:a + _MAX_ROWS], psi[a:a + _MAX_ROWS], scal[a:a + _MAX_ROWS])
@@ -252,9 +237,8 @@ class RerunSink:
                                                radii=[0.2], colors=[[110, 110, 110]], labels=["tower"]),
                 static=True, strict=True)
         # the undeflected tip's circle: the rotor disc, seen whichever way the blade points
-        psi = np.linspace(0.0, 2.0 * math.pi, 97)[:, None]
-        tip = np.stack(np.broadcast_arrays(*plain(position)(np.array([float(info.length)]), 0.0, 0.0, np.cos(psi),
-                                                            np.sin(psi), self._cb, self._sb, self._e1)), -1)[:, 0]
+        psi = np.linspace(0.0, 2.0 * math.pi, 97)
+        tip = info.axis_points(psi, np.zeros((len(psi), len(info.state_names))), 2)[:, -1]
         rec.log("scene/tip_path", rr.LineStrips3D([tip.astype(np.float32)], radii=[0.04], colors=[[120, 120, 120]]),
                 static=True, strict=True)
         for e, series in SCALAR_ENTITIES.items():
@@ -304,35 +288,20 @@ class RerunSink:
         self.n_sent += len(t)
 
     def _send_strips(self, ts, ps, q) -> None:
-        """The deflected and the undeformed axis at the strip rows (azimuths ps, states q: g, h of each row)."""
+        """The deflected and the undeformed axis at the strip rows (azimuths ps, states q)."""
         m = len(ts)
         if m == 0:
             return
         rr = _rr()
-        cp, sp = np.cos(ps)[:, None], np.sin(ps)[:, None]
-        N = self._N
-        w = q[:, :N] @ self._flap_s  # (m, K) flap, along e_z (times display_scale)
-        v = q[:, N:2 * N] @ self._lag_s  # lag, along y
-        K = len(self._x0)
-        pts = np.empty((m, K, 3), dtype=np.float32)
-        pts[:, :, 0], pts[:, :, 1], pts[:, :, 2] = plain(position)(self._x0, v, w, cp, sp, self._cb, self._sb, self._e1)
-        ends = np.empty((m, 2, 3), dtype=np.float32)
-        ends[:, :, 0], ends[:, :, 1], ends[:, :, 2] = plain(position)(self._ends_x, 0.0, 0.0, cp, sp, self._cb,
-                                                                      self._sb, self._e1)
+        info = self.info
+        pts = info.axis_points(ps, q, self.strip_points, self.display_scale).astype(np.float32)
+        ends = info.axis_points(ps, np.zeros_like(q), 2).astype(np.float32)  # the undeformed axis: root, tip
         sidx = [rr.TimeColumn("sim_time", duration=ts), rr.TimeColumn("revolution", sequence=self._rev(ps))]
         desc = rr.LineStrips3D.descriptor_strips()
         for e, p in (("blade/elastic_axis", pts), ("blade/undeformed", ends)):
             col = rr.ComponentColumn(desc, rr.components.LineStrip3DBatch(_strips_array(p)))
             self.rec.send_columns(e, indexes=sidx, columns=[col], strict=True)
         self.n_strips += m
-
-
-def strip_stations(K: int, points: int) -> np.ndarray:
-    """The indexes (into RunInfo.xbar, K stations) of a strip's points: ``points`` of them spread evenly from the
-    root to the tip, both included (all K when points >= K)."""
-    if points >= K:
-        return np.arange(K)
-    return np.unique(np.rint(np.linspace(0.0, K - 1, points)).astype(np.int64))
 
 
 def _strips_array(pts: np.ndarray):
