@@ -310,6 +310,13 @@ class Simulator:
         b = self.record(duration, output_dt)
         return b.t, b.outputs
 
+    def sample(self):
+        """The current state as a one-row ``blade_sim.sinks.SampleBatch`` (the first row ``record`` gives)."""
+        from .sinks import SampleBatch
+
+        return SampleBatch(t=np.array([self.t]), psi=np.array([self.psi]), outputs=self._last.values[None, :].copy(),
+                           states=self._state[None, 2:].copy(), inputs=self.inputs.vector(0.0)[None, :-1].copy())
+
     def record(self, duration: float, output_dt: float, first: bool = True):
         """As ``run``, returning a ``blade_sim.sinks.SampleBatch`` (outputs, azimuth, state and inputs per sample);
         ``first`` includes the current state as the first row."""
@@ -530,6 +537,9 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
             while done < n_total:
                 if stop:
                     status, message = 1, f"interrupted by {stop.signal}"
+                    if first:  # stopped before the first revolution: the sinks get the initial sample, as the table
+                        for s in sinks:
+                            s.write(sim.sample())
                     break
                 k = min(per_chunk, n_total - done)
                 try:

@@ -280,3 +280,38 @@ def test_interrupted_simulate_keeps_a_table_that_ends_where_it_stopped(tmp_path)
         n = int(stdout.split(" samples")[0].rsplit(" ", 1)[-1])
         t_stop = float(stdout.split(" at t = ")[1].split(" s)")[0])
         assert len(table) == n >= 1 and abs(table[-1, 0] - t_stop) < 1e-4  # it ends where the run stopped
+
+
+@pytest.mark.slow
+def test_interrupted_runs_end_every_output_at_the_same_sample(tmp_path):
+    """``run`` stopped by SIGINT or SIGTERM at random moments (set-up included): the table, the summary and the
+    .mcap end at the same sample, the .mcap complete (read through its summary), the .rrd there."""
+    from viewers.mcap_reader import read_recording
+
+    rng = np.random.default_rng(5)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    for k in range(6):
+        sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
+        out = tmp_path / f"o{k}"
+        proc = subprocess.Popen([sys.executable, "-m", "blade_sim", "run", str(SCENARIO), "--revs", "2000",
+                                 "--out-dir", str(out)], cwd=str(tmp_path), env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 120
+            while proc.poll() is None and time.monotonic() < deadline and not (out / ".mod0_rated.lock").exists():
+                time.sleep(0.02)
+            time.sleep(float(rng.uniform(0.0, 4.0)))
+            proc.send_signal(sig)
+            stdout, stderr = proc.communicate(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        assert proc.returncode == 128 + sig, stderr[-2000:]
+        summary = (out / "mod0_rated_summary.txt").read_text()
+        n = int(summary.split(" samples")[0].rsplit(" ", 1)[-1])
+        table = np.loadtxt(out / "mod0_rated_outputs.csv", delimiter=",", skiprows=1, ndmin=2)
+        rec = read_recording(out / "mod0_rated.mcap")
+        assert rec.complete and len(rec) == len(table) == n, (k, n, len(table), len(rec))
+        assert (out / "mod0_rated.rrd").stat().st_size > 0
+        assert not list(out.glob("*.part"))
