@@ -472,9 +472,14 @@ def simulator_for(scenario, *, jit: bool = True, psi0: float = 0.0, t0: float = 
     ``induced``: the simulator's induced-velocity model (``Simulator``; default the scenario's); ``inputs``: the
     start inputs (default the scenario's)."""
     model = build_model(scenario.blade, scenario.options, scenario.turbine, jit=jit)
-    sim = Simulator(model, scenario.inputs if inputs is None else inputs, psi0=psi0, t0=t0, linear=scenario.linear,
-                    induced=scenario.induced if induced is None else induced, max_substep=scenario.max_substep,
-                    method=scenario.method)
+    try:
+        sim = Simulator(model, scenario.inputs if inputs is None else inputs, psi0=psi0, t0=t0,
+                        linear=scenario.linear, induced=scenario.induced if induced is None else induced,
+                        max_substep=scenario.max_substep, method=scenario.method)
+    except InputError as e:  # an input of the operating point (e.g. the induced velocity): name the scenario
+        if e.source != "inputs":
+            raise
+        raise InputError(scenario.source, f"operating point: {e.field}", e.rule) from None
     if scenario.initial == "periodic":
         ps = periodic_solution(model, sim.inputs, psi0=psi0, method=sim.method,
                                n_steps=max(360, int(round(2 * math.pi / scenario.max_substep))))
