@@ -13,7 +13,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import tomllib
 from pathlib import Path
 
@@ -256,25 +255,15 @@ def test_every_mutation_gives_one_line_or_runs(results):
 def test_interrupted_simulate_keeps_a_table_that_ends_where_it_stopped(tmp_path):
     """``simulate`` stopped by SIGINT or SIGTERM at a random moment: exit 130 or 143, one line saying when, the table
     written and complete (its last row the last sample)."""
+    from processes import signalled
+
     rng = np.random.default_rng(11)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     for k, sig in enumerate((signal.SIGINT, signal.SIGTERM, signal.SIGINT, signal.SIGTERM)):
         out = tmp_path / f"t{k}.csv"
-        proc = subprocess.Popen([sys.executable, "-m", "blade_sim", "simulate", str(SCENARIO), "--revs", "2000",
-                                 "--out", str(out)], cwd=str(tmp_path), env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
-        try:
-            deadline = time.monotonic() + 120
-            while proc.poll() is None and time.monotonic() < deadline and not (tmp_path / ".mod0_rated.lock").exists():
-                time.sleep(0.02)  # the lock: the run has begun
-            time.sleep(float(rng.uniform(0.5, 2.5)))
-            proc.send_signal(sig)
-            stdout, stderr = proc.communicate(timeout=120)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-        assert proc.returncode == 128 + sig, stderr[-2000:]
+        code, stdout, stderr = signalled(["-m", "blade_sim", "simulate", SCENARIO, "--revs", "2000", "--out", out],
+                                         tmp_path, (tmp_path / ".mod0_rated.lock").exists, sig,
+                                         delay=float(rng.uniform(0.5, 2.5)))
+        assert code == 128 + sig, stderr[-2000:]
         assert f"interrupted by {signal.Signals(sig).name} at t = " in stdout
         table = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
         n = int(stdout.split(" samples")[0].rsplit(" ", 1)[-1])
@@ -286,28 +275,18 @@ def test_interrupted_simulate_keeps_a_table_that_ends_where_it_stopped(tmp_path)
 def test_interrupted_runs_end_every_output_at_the_same_sample(tmp_path):
     """``run`` stopped by SIGINT or SIGTERM at random moments (set-up included): the table, the summary and the
     .mcap end at the same sample, the .mcap complete (read through its summary), the .rrd there."""
+    from processes import signalled
+
     from viewers.mcap_reader import read_recording
 
     rng = np.random.default_rng(5)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     for k in range(6):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
         out = tmp_path / f"o{k}"
-        proc = subprocess.Popen([sys.executable, "-m", "blade_sim", "run", str(SCENARIO), "--revs", "2000",
-                                 "--out-dir", str(out)], cwd=str(tmp_path), env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
-        try:
-            deadline = time.monotonic() + 120
-            while proc.poll() is None and time.monotonic() < deadline and not (out / ".mod0_rated.lock").exists():
-                time.sleep(0.02)
-            time.sleep(float(rng.uniform(0.0, 4.0)))
-            proc.send_signal(sig)
-            stdout, stderr = proc.communicate(timeout=120)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-        assert proc.returncode == 128 + sig, stderr[-2000:]
+        code, stdout, stderr = signalled(["-m", "blade_sim", "run", SCENARIO, "--revs", "2000", "--out-dir", out],
+                                         tmp_path, (out / ".mod0_rated.lock").exists, sig,
+                                         delay=float(rng.uniform(0.0, 4.0)))
+        assert code == 128 + sig, stderr[-2000:]
         summary = (out / "mod0_rated_summary.txt").read_text()
         n = int(summary.split(" samples")[0].rsplit(" ", 1)[-1])
         table = np.loadtxt(out / "mod0_rated_outputs.csv", delimiter=",", skiprows=1, ndmin=2)

@@ -212,6 +212,12 @@ KILLED_RUN = textwrap.dedent("""
 """)
 
 
+def chunk_ends_or_none(out):
+    """The chunks of the run's .mcap, written under its temporary name (none before it exists)."""
+    p = out / "mod0_rated.mcap.part"
+    return chunk_ends(p) if p.exists() else []
+
+
 def _env():
     return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
 
@@ -254,20 +260,13 @@ def test_a_killed_run_reads_up_to_about_its_last_second(tmp_path):
 def test_sigint_and_sigterm_close_the_file_with_its_summary(tmp_path, sig, code):
     """``blade-sim run`` stopped by Ctrl-C or SIGTERM: the .mcap complete (summary, footer), the same samples as
     the output table, exit 130 or 143."""
+    from processes import signalled
+
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "blade_sim", "run", str(DEFAULT), "--revs", "2000", "--out-dir",
-                             str(out), "--no-rrd"], cwd=str(tmp_path), env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE)
-    try:
-        _wait_for_chunks(proc, out / "mod0_rated.mcap.part", 3)  # written under its temporary name
-        proc.send_signal(sig)
-        stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == code, stderr.decode()[-2000:]
-    assert f"(interrupted by {signal.Signals(sig).name} at t = " in stdout.decode()
+    code_, stdout, stderr = signalled(["-m", "blade_sim", "run", DEFAULT, "--revs", "2000", "--out-dir", out,
+                                       "--no-rrd"], tmp_path, lambda: len(chunk_ends_or_none(out)) >= 3, sig)
+    assert code_ == code, stderr[-2000:]
+    assert f"(interrupted by {signal.Signals(sig).name} at t = " in stdout
     rec = read_recording(out / "mod0_rated.mcap")
     assert rec.complete
     table = np.loadtxt(out / "mod0_rated_outputs.csv", delimiter=",", skiprows=1)
