@@ -19,30 +19,10 @@ from .run_files import RunFiles, out_dir, out_file
 __all__ = ["main"]
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
-def _n_modes(text: str) -> int:
-    """--n-modes: the range of the scenario key model.n_modes."""
-    v = _positive_int(text)
-    if v > 10:
-        raise argparse.ArgumentTypeError(f"must be at most 10, got {v}")
-    return v
 
 
-def _tol(text: str) -> float:
-    """--tol of modes: below 1e-10 the mesh would be refined past the precision of double arithmetic."""
-    v = _positive_float(text)
-    if not 1e-10 <= v <= 0.1:
-        raise argparse.ArgumentTypeError(f"must lie in [1e-10, 0.1], got {text!r}")
-    return v
 
 
 def cmd_modes(args) -> int:
@@ -74,22 +54,30 @@ def cmd_modes(args) -> int:
     return 0
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (v > 0 and v < float("inf")):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return v
 
 
-def _revs(text: str) -> float:
-    """``--revs`` of run and simulate: the range of the scenario key ``simulation.revolutions``, (0, 1e5]."""
-    v = _positive_float(text)
-    if v > 1e5:
-        raise argparse.ArgumentTypeError(f"must be at most 1e5 revolutions, got {text!r}")
-    return v
+
+
+def _number(kind, lo: float, hi: float, open_lo: bool = False):
+    """An argparse type: a finite number of ``kind`` (int or float) in [lo, hi] ((lo, hi] when open_lo)."""
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {'an integer' if kind is int else 'a number'}, got "
+                                             f"{text!r}") from None
+        if not (math.isfinite(v) and (lo < v if open_lo else lo <= v) and v <= hi):
+            raise argparse.ArgumentTypeError(f"must lie in {'(' if open_lo else '['}{lo:g}, {hi:g}], got {text!r}")
+        return v
+
+    return parse
+
+
+_positive_int = _number(int, 1, 2**31)
+_n_modes = _number(int, 1, 10)  # the range of the scenario key model.n_modes
+_tol = _number(float, 1e-10, 0.1)  # modes --tol: below, the mesh would be refined past double precision
+_revs = _number(float, 0.0, 1e5, open_lo=True)  # run and simulate: the range of simulation.revolutions
+_port = _number(int, 1, 65535)
 
 
 def _duration(args, sc):
@@ -285,14 +273,6 @@ def _run_summary(sc, res, lift) -> list[str]:
             f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW", lift.sentence()]
 
 
-def _port(text: str) -> int:
-    try:
-        port = int(text)
-    except ValueError:
-        port = -1
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"must be a TCP port in [1, 65535], got {text!r}")
-    return port
 
 
 def _exit_code(res) -> int:
