@@ -1,29 +1,14 @@
 """A ``blade_sim.sinks.Sink`` that records a run for the Rerun viewer: an .rrd file and/or a live viewer.
 
-Usage::
+    simulate_scenario(sc, sinks=(RerunSink("run.rrd"),))      # headless: an .rrd file (open: rerun run.rrd)
+    simulate_scenario(sc, sinks=(RerunSink(spawn=True),))      # a viewer it spawns (or connect=URL: a running one)
+    write_rrd(info, batch, "run.rrd")                          # one RunInfo and SampleBatch (e.g. from an .mcap)
 
-    from viewers.rerun_sink import RerunSink
-    simulate_scenario(sc, sinks=(RerunSink("run.rrd"),))            # headless: an .rrd file (default)
-    simulate_scenario(sc, sinks=(RerunSink(spawn=True),))            # spawn a viewer and stream to it live
-    simulate_scenario(sc, sinks=(RerunSink(connect="rerun+http://127.0.0.1:9876/proxy"),))  # a running viewer
-    # path and spawn/connect may be combined (the file and the viewer get the same data)
-
-    write_rrd(info, batch, "run.rrd")   # one RunInfo + one SampleBatch (e.g. read from an MCAP log) -> .rrd
-
-Open the file with ``rerun run.rrd``. Every sink writes to its own ``rr.RecordingStream`` (never the global one)
-with ``blueprint()`` as the default blueprint: the deflected blade rotating in 3D over the circle of its tip, seen
-from upwind (deflections drawn ``display_scale`` times, 10 by default), and a time-series view of each group of
-outputs (tip flap and lag, tip torsion, root out-of-plane and in-plane moments), on the timelines ``sim_time`` and
-``revolution``. This is the recording for looking at a run; the crash-safe record is the MCAP log
-(``viewers.mcap_sink``).
-
-Why it is built as it is: one scalar entity per view, so that a view's legend lists its own series only (rerun's
-cost goes with the rows it is sent: a sample is a row of each); the 3D strips are decimated (``strip_every``,
-``strip_points``); ``write`` only keeps the batches, sent a few times a run (``flush_seconds``, ``flush_wall``) with
-one ``send_columns`` per entity, the columns handed over as arrow arrays. rerun-sdk 0.46's blueprint holds no time
-cursor: the viewer plays the recording from its start, looping (``TimePanel``), and the 3D eye sees the whole rotor
-disc at any time. ``benchmarks/bench_logging.py`` prints the cost; the entities, timelines, blueprint, geometry and
-options are specified in ``docs/recording.md``.
+Each sink has its own ``rr.RecordingStream`` with ``blueprint()`` as its default: the deflected blade in 3D over
+its tip's circle, and one time-series view per group of outputs. One scalar entity per view, so that a legend
+lists its own series (rerun's cost goes with the rows: a sample is a row of each); ``write`` keeps the batches and
+sends them a few times a run with one ``send_columns`` per entity. Entities, timelines and blueprint:
+docs/recording.md; the cost: ``benchmarks/bench_logging.py``.
 """
 
 from __future__ import annotations
