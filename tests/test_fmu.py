@@ -300,16 +300,15 @@ def test_a_host_without_numba_runs_the_plain_kernels(bladesim_fmu, tmp_path):
     assert any("numba is not installed" in m for m in logs)
 
 
-def test_unknown_scenario_file_is_reported_and_discards(bladesim_fmu):
+def test_unknown_scenario_file_fails_initialization_with_the_reason(bladesim_fmu):
     msgs = []
     s, vr, unz = _instance(bladesim_fmu, "nofile", msgs)
     s.setString([vr["scenario"]], ["/no/such/scenario.toml"])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    s.exitInitializationMode()
     with pytest.raises(FMICallException) as ei:
-        s.doStep(0.0, 0.01)
-    assert ei.value.status == 2
+        s.exitInitializationMode()
+    assert ei.value.status == 3  # fmi2Error (tests/test_fmu_robustness.py: the other misuse cases)
     assert any("/no/such/scenario.toml" in m and "no such file" in m for _, m in msgs)
     s.freeInstance()
     shutil.rmtree(unz, ignore_errors=True)

@@ -11,6 +11,19 @@
 namespace pythonfmu
 {
 
+// blade-sim patch: the category of a message of the wrapper itself, by status (the categories pythonfmu declares
+// in the model description), so that a host filtering categories (fmi2SetDebugLogging) still sees it.
+inline const char* statusCategory(fmi2Status s)
+{
+    switch (s) {
+        case fmi2Warning: return "logStatusWarning";
+        case fmi2Discard: return "logStatusDiscard";
+        case fmi2Error: return "logStatusError";
+        case fmi2Fatal: return "logStatusFatal";
+        default: return "logAll";
+    }
+}
+
 class PyLogger
 {
 
@@ -28,14 +41,22 @@ public:
     // Logs a message.
     void log(fmi2Status s, const std::string& message)
     {
-        log(s, "", message);
+        log(s, statusCategory(s), message);
     }
 
     void log(fmi2Status s, const std::string& category, const std::string& message)
     {
         if (debugLogging_) {
             if (categories_.empty() || std::find(categories_.begin(), categories_.end(), category) != categories_.end()) {
-                debugLog(s, category, message);
+                // blade-sim patch: the FMI logger takes the message as a printf format (fmi2_host.c passes it to
+                // vfprintf): a '%' in a file name must not become a conversion
+                std::string escaped;
+                escaped.reserve(message.size());
+                for (char ch : message) {
+                    escaped += ch;
+                    if (ch == '%') escaped += '%';
+                }
+                debugLog(s, category, escaped);
             }
         }
     }

@@ -5,6 +5,8 @@
 #include "pythonfmu/PyState.hpp"
 #include "pythonfmu/SlaveInstance.hpp"
 
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -12,6 +14,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <unordered_set>
 #include <utility>
 
 using namespace pythonfmu;
@@ -119,11 +122,58 @@ PyObject* findClass(const std::string& resources, const std::string& moduleName)
     return pyClass;
 }
 
-void py_safe_run(const std::function<void(PyGILState_STATE gilState)>& f)
+// blade-sim patch: the GIL is released on every way out (a RAII guard), also when a call throws; upstream released
+// it by hand in handle_py_exception before throwing.
+class GilGuard
 {
-    PyGILState_STATE gil_state = PyGILState_Ensure();
-    f(gil_state);
-    PyGILState_Release(gil_state);
+public:
+    GilGuard()
+        : state_(PyGILState_Ensure())
+    { }
+    ~GilGuard() { PyGILState_Release(state_); }
+    GilGuard(const GilGuard&) = delete;
+    GilGuard& operator=(const GilGuard&) = delete;
+
+private:
+    PyGILState_STATE state_;
+};
+
+template<class F>
+auto py_safe_run(F&& f) -> decltype(f())
+{
+    GilGuard gil;
+    return f();
+}
+
+// The UTF-8 text of a Python object's str() ("" if it has none); never fails, never leaves an exception set.
+std::string pyText(PyObject* obj)
+{
+    std::string out;
+    if (obj == nullptr) return out;
+    PyObject* s = PyObject_Str(obj);
+    if (s != nullptr) {
+        PyObject* b = PyUnicode_AsEncodedString(s, "utf-8", "backslashreplace");
+        if (b != nullptr) {
+            const char* c = PyBytes_AsString(b);
+            if (c != nullptr) out = c;
+            Py_DECREF(b);
+        }
+        Py_DECREF(s);
+    }
+    PyErr_Clear();
+    return out;
+}
+
+// The status that a Python method's result stands for: None -> fmi2OK, an int (not a bool) in [0, 4] -> that
+// status, anything else -> fmi2OK (upstream ignored the results of these methods).
+fmi2Status resultStatus(PyObject* r)
+{
+    if (r != nullptr && PyLong_Check(r) && !PyBool_Check(r)) {
+        const long v = PyLong_AsLong(r);
+        PyErr_Clear();
+        if (v >= fmi2OK && v <= fmi2Fatal) return static_cast<fmi2Status>(v);
+    }
+    return fmi2OK;
 }
 
 } // namespace
@@ -134,80 +184,80 @@ public:
     explicit PySlaveInstance(fmu_data data)
         : data_(std::move(data))
     {
-        py_safe_run([this](PyGILState_STATE gilState) {
+        py_safe_run([this]() {
             // Append resources path to python sys path
             PyObject* sys_module = PyImport_ImportModule("sys");
             if (sys_module == nullptr) {
-                handle_py_exception("[ctor] PyImport_ImportModule", gilState);
+                handle_fatal_exception("[ctor] PyImport_ImportModule");
             }
             PyObject* sys_path = PyObject_GetAttrString(sys_module, "path");
             Py_DECREF(sys_module);
             if (sys_path == nullptr) {
-                handle_py_exception("[ctor] PyObject_GetAttrString", gilState);
+                handle_fatal_exception("[ctor] PyObject_GetAttrString");
             }
-            int success = PyList_Insert(sys_path, 0, PyUnicode_FromString(resourceLocation().c_str()));
+            PyObject* entry = PyUnicode_FromString(resourceLocation().c_str());
+            int success = entry == nullptr ? -1 : PyList_Insert(sys_path, 0, entry);
+            Py_XDECREF(entry); // PyList_Insert does not steal the reference (upstream leaked it)
 
             Py_DECREF(sys_path);
             if (success != 0) {
-                handle_py_exception("[ctor] PyList_Insert", gilState);
+                handle_fatal_exception("[ctor] PyList_Insert");
             }
 
             std::string moduleName = getline(resourceLocation() + "/slavemodule.txt");
 
             pClass_ = findClass(resourceLocation(), moduleName);
             if (pClass_ == nullptr) {
-                handle_py_exception("[ctor] findClass", gilState);
+                handle_fatal_exception("[ctor] findClass");
             }
 
-            initialize(gilState);
+            initialize();
         });
     }
 
     void clearLogBuffer() const
     {
+        // blade-sim patch: every Python call checked (a message that is not text, an encoding error: never a
+        // NULL dereference), an exception pending on entry kept for the caller
+        PyObject *pType, *pValue, *pTraceback;
+        PyErr_Fetch(&pType, &pValue, &pTraceback);
         clearLogStrBuffer();
-
-        PyObject* msgField = Py_BuildValue("s", "msg");
-        PyObject* categoryField = Py_BuildValue("s", "category");
-        PyObject* statusField = Py_BuildValue("s", "status");
 
         if (pMessages_ != nullptr && PyList_Check(pMessages_)) {
             const auto size = PyList_Size(pMessages_);
-            for (auto i = 0; i < size; i++) {
+            for (Py_ssize_t i = 0; i < size; i++) {
                 PyObject* msg = PyList_GetItem(pMessages_, i);
+                if (msg == nullptr) break;
 
-                const auto msgAttr = PyObject_GetAttr(msg, msgField);
-                const auto categoryAttr = PyObject_GetAttr(msg, categoryField);
-                const auto statusAttr = PyObject_GetAttr(msg, statusField);
+                PyObject* msgAttr = PyObject_GetAttrString(msg, "msg");
+                PyObject* categoryAttr = PyObject_GetAttrString(msg, "category");
+                PyObject* statusAttr = PyObject_GetAttrString(msg, "status");
 
-                const auto statusValue = static_cast<fmi2Status>(PyLong_AsLong(statusAttr));
+                long statusValue = statusAttr != nullptr ? PyLong_AsLong(statusAttr) : fmi2OK;
+                if (statusValue < fmi2OK || statusValue > fmi2Fatal) statusValue = fmi2OK;
+                PyErr_Clear();
+                const std::string text = pyText(msgAttr);
+                const std::string category = (categoryAttr != nullptr && categoryAttr != Py_None) ?
+                    pyText(categoryAttr) : std::string(statusCategory(static_cast<fmi2Status>(statusValue)));
+                Py_XDECREF(msgAttr);
+                Py_XDECREF(categoryAttr);
+                Py_XDECREF(statusAttr);
+                PyErr_Clear();
 
-                PyObject* msgValue = PyUnicode_AsEncodedString(msgAttr, "utf-8", nullptr);
-                char* msgStr = PyBytes_AsString(msgValue);
-                logStrBuffer.emplace_back(msgValue);
-
-                const char* categoryStr = "";
-                if (categoryAttr != Py_None) {
-                    PyObject* categoryValue = PyUnicode_AsEncodedString(categoryAttr, "utf-8", nullptr);
-                    categoryStr = PyBytes_AsString(categoryValue);
-                    logStrBuffer.emplace_back(categoryValue);
-                }
-
-
-                log(statusValue, categoryStr, msgStr);
+                log(static_cast<fmi2Status>(statusValue), category, text);
             }
             PyList_SetSlice(pMessages_, 0, size, nullptr);
+            PyErr_Clear();
         }
-
-        Py_DECREF(msgField);
-        Py_DECREF(categoryField);
-        Py_DECREF(statusField);
+        PyErr_Restore(pType, pValue, pTraceback);
     }
 
-    void initialize(PyGILState_STATE gilState)
+    void initialize()
     {
         Py_XDECREF(pInstance_);
         Py_XDECREF(pMessages_);
+        pInstance_ = nullptr;
+        pMessages_ = nullptr;
 
         PyObject* args = PyTuple_New(0);
         PyObject* kwargs = Py_BuildValue("{ss,ss,sn,si}",
@@ -215,356 +265,341 @@ public:
             "resources", data_.resourceLocation.c_str(),
             "logger", data_.fmiLogger,
             "visible", data_.visible);
-        pInstance_ = PyObject_Call(pClass_, args, kwargs);
-        Py_DECREF(args);
-        Py_DECREF(kwargs);
+        pInstance_ = (args != nullptr && kwargs != nullptr) ? PyObject_Call(pClass_, args, kwargs) : nullptr;
+        Py_XDECREF(args);
+        Py_XDECREF(kwargs);
         if (pInstance_ == nullptr) {
-            handle_py_exception("[initialize] PyObject_Call", gilState);
+            handle_fatal_exception("[initialize] PyObject_Call");
         }
         pMessages_ = PyObject_CallMethod(pInstance_, "_get_log_queue", nullptr);
+        if (pMessages_ == nullptr) {
+            handle_fatal_exception("[initialize] _get_log_queue");
+        }
     }
 
-    void SetupExperiment(double startTime, std::optional<double> stop, std::optional<double> tolerance) override
+    fmi2Status SetupExperiment(double startTime, std::optional<double> stop, std::optional<double> tolerance) override
     {
-        py_safe_run([this, startTime, stop, tolerance](PyGILState_STATE gilState) {
+        return py_safe_run([this, startTime, stop, tolerance]() {
             PyObject* pyStop = stop ? Py_BuildValue("d", *stop) : (Py_INCREF(Py_None), Py_None);
             PyObject* pyTol = tolerance ? Py_BuildValue("d", *tolerance) : (Py_INCREF(Py_None), Py_None);
 
             auto f = PyObject_CallMethod(pInstance_, "setup_experiment", "(dOO)", startTime, pyStop, pyTol);
 
-            Py_DECREF(pyStop);
-            Py_DECREF(pyTol);
-
-            if (f == nullptr) {
-                handle_py_exception("[setupExperiment] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+            Py_XDECREF(pyStop);
+            Py_XDECREF(pyTol);
+            return finish(f, "fmi2SetupExperiment");
         });
     }
 
-    void EnterInitializationMode() override
+    fmi2Status EnterInitializationMode() override
     {
-        py_safe_run([this](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "enter_initialization_mode", nullptr);
-            if (f == nullptr) {
-                handle_py_exception("[enterInitializationMode] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+        return py_safe_run([this]() {
+            return finish(PyObject_CallMethod(pInstance_, "enter_initialization_mode", nullptr),
+                "fmi2EnterInitializationMode");
         });
     }
 
-    void ExitInitializationMode() override
+    fmi2Status ExitInitializationMode() override
     {
-        py_safe_run([this](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "exit_initialization_mode", nullptr);
-            if (f == nullptr) {
-                handle_py_exception("[exitInitializationMode] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+        return py_safe_run([this]() {
+            return finish(PyObject_CallMethod(pInstance_, "exit_initialization_mode", nullptr),
+                "fmi2ExitInitializationMode");
         });
     }
 
-    bool Step(double currentTime, double stepSize) override
+    fmi2Status Step(double currentTime, double stepSize) override
     {
-        bool status;
-        py_safe_run([this, &status, currentTime, stepSize](PyGILState_STATE gilState) {
+        return py_safe_run([this, currentTime, stepSize]() {
             auto f = PyObject_CallMethod(pInstance_, "do_step", "(dd)", currentTime, stepSize);
             if (f == nullptr) {
-                handle_py_exception("[doStep] PyObject_CallMethod", gilState);
+                handle_py_exception("fmi2DoStep");
             }
-            status = static_cast<bool>(PyObject_IsTrue(f));
-            Py_DECREF(f);
-            clearLogBuffer();
-        });
-
-        return status;
-    }
-
-    void Reset() override
-    {
-        py_safe_run([this](PyGILState_STATE gilState) {
-            initialize(gilState);
-        });
-    }
-
-    void Terminate() override
-    {
-        py_safe_run([this](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "terminate", nullptr);
-            if (f == nullptr) {
-                handle_py_exception("[terminate] PyObject_CallMethod", gilState);
+            // True: fmi2OK, False: fmi2Discard (upstream); an int: that status (blade-sim patch)
+            fmi2Status status;
+            if (PyBool_Check(f) || !PyLong_Check(f)) {
+                const int truth = PyObject_IsTrue(f);
+                PyErr_Clear();
+                status = truth == 1 ? fmi2OK : fmi2Discard;
+            } else {
+                status = resultStatus(f);
             }
             Py_DECREF(f);
             clearLogBuffer();
+            return status;
         });
     }
 
-    void SetReal(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Real* values) override
+    fmi2Status Reset() override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
+        return py_safe_run([this]() {
+            // blade-sim patch: the slave's own reset() when it has one (the instance keeps its identity, its log
+            // queue and what it holds open); upstream made a new Python instance without ending the old one
+            if (PyObject_HasAttrString(pInstance_, "reset")) {
+                return finish(PyObject_CallMethod(pInstance_, "reset", nullptr), "fmi2Reset");
+            }
+            initialize();
+            return fmi2OK;
+        });
+    }
+
+    fmi2Status Terminate() override
+    {
+        return py_safe_run([this]() {
+            return finish(PyObject_CallMethod(pInstance_, "terminate", nullptr), "fmi2Terminate");
+        });
+    }
+
+    fmi2Status SetReal(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Real* values) override
+    {
+        checkArrays("fmi2SetReal", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* vrs = valueReferences(vr, nvr);
             PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, Py_BuildValue("d", values[i]));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                PyList_SetItem(refs, i, PyFloat_FromDouble(values[i]));
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_real", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
-            if (f == nullptr) {
-                handle_py_exception("[setReal] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+            return callSetter("set_real", "fmi2SetReal", vrs, refs);
         });
     }
 
-    void SetInteger(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Integer* values) override
+    fmi2Status SetInteger(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Integer* values) override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
+        checkArrays("fmi2SetInteger", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* vrs = valueReferences(vr, nvr);
             PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, Py_BuildValue("i", values[i]));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                PyList_SetItem(refs, i, PyLong_FromLong(values[i]));
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_integer", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
-            if (f == nullptr) {
-                handle_py_exception("[setInteger] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+            return callSetter("set_integer", "fmi2SetInteger", vrs, refs);
         });
     }
 
-    void SetBoolean(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Boolean* values) override
+    fmi2Status SetBoolean(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Boolean* values) override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
+        checkArrays("fmi2SetBoolean", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* vrs = valueReferences(vr, nvr);
             PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
                 PyList_SetItem(refs, i, PyBool_FromLong(values[i]));
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_boolean", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
-            if (f == nullptr) {
-                handle_py_exception("[setBoolean] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+            return callSetter("set_boolean", "fmi2SetBoolean", vrs, refs);
         });
     }
 
-    void SetString(const fmi2ValueReference* vr, std::size_t nvr, fmi2String const* values) override
+    fmi2Status SetString(const fmi2ValueReference* vr, std::size_t nvr, fmi2String const* values) override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
+        checkArrays("fmi2SetString", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* vrs = valueReferences(vr, nvr);
             PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, Py_BuildValue("s", values[i]));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                // blade-sim patch: a NULL string is None and text that is not UTF-8 its bytes, for the slave to
+                // refuse by name; upstream put NULL into the list (Py_BuildValue failed) and the call went on
+                PyObject* item;
+                if (values[i] == nullptr) {
+                    Py_INCREF(Py_None);
+                    item = Py_None;
+                } else {
+                    const std::size_t n = std::strlen(values[i]);
+                    item = PyUnicode_DecodeUTF8(values[i], static_cast<Py_ssize_t>(n), "strict");
+                    if (item == nullptr) {
+                        PyErr_Clear();
+                        item = PyBytes_FromStringAndSize(values[i], static_cast<Py_ssize_t>(n));
+                    }
+                }
+                PyList_SetItem(refs, i, item);
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_string", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
-            if (f == nullptr) {
-                handle_py_exception("[setString] PyObject_CallMethod", gilState);
-            }
-            Py_DECREF(f);
-            clearLogBuffer();
+            return callSetter("set_string", "fmi2SetString", vrs, refs);
         });
     }
 
-    void GetReal(const fmi2ValueReference* vr, std::size_t nvr, fmi2Real* values) const override
+    fmi2Status GetReal(const fmi2ValueReference* vr, std::size_t nvr, fmi2Real* values) const override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-
-            auto refs = PyObject_CallMethod(pInstance_, "get_real", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
-                handle_py_exception("[getReal] PyObject_CallMethod", gilState);
-            }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyList_GetItem(refs, i);
-                values[i] = PyFloat_AsDouble(value);
+        checkArrays("fmi2GetReal", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* refs = callGetter("get_real", "fmi2GetReal", vr, nvr);
+            for (std::size_t i = 0; i < nvr; i++) {
+                const double v = PyFloat_AsDouble(PyList_GetItem(refs, i));
+                if (v == -1.0 && PyErr_Occurred()) {
+                    Py_DECREF(refs);
+                    handle_py_exception("fmi2GetReal");
+                }
+                values[i] = v;
             }
             Py_DECREF(refs);
             clearLogBuffer();
+            return fmi2OK;
         });
     }
 
-    void GetInteger(const fmi2ValueReference* vr, std::size_t nvr, fmi2Integer* values) const override
+    fmi2Status GetInteger(const fmi2ValueReference* vr, std::size_t nvr, fmi2Integer* values) const override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-            auto refs = PyObject_CallMethod(pInstance_, "get_integer", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
-                handle_py_exception("[getInteger] PyObject_CallMethod", gilState);
-            }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyList_GetItem(refs, i);
-                values[i] = static_cast<fmi2Integer>(PyLong_AsLong(value));
+        checkArrays("fmi2GetInteger", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* refs = callGetter("get_integer", "fmi2GetInteger", vr, nvr);
+            for (std::size_t i = 0; i < nvr; i++) {
+                const long v = PyLong_AsLong(PyList_GetItem(refs, i));
+                if ((v == -1 && PyErr_Occurred()) || v < INT32_MIN || v > INT32_MAX) {
+                    Py_DECREF(refs);
+                    if (PyErr_Occurred()) handle_py_exception("fmi2GetInteger");
+                    throw status_error(fmi2Error, "fmi2GetInteger: a value does not fit an fmi2Integer");
+                }
+                values[i] = static_cast<fmi2Integer>(v);
             }
             Py_DECREF(refs);
             clearLogBuffer();
+            return fmi2OK;
         });
     }
 
-    void GetBoolean(const fmi2ValueReference* vr, std::size_t nvr, fmi2Boolean* values) const override
+    fmi2Status GetBoolean(const fmi2ValueReference* vr, std::size_t nvr, fmi2Boolean* values) const override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-            auto refs = PyObject_CallMethod(pInstance_, "get_boolean", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
-                handle_py_exception("[getBoolean] PyObject_CallMethod", gilState);
-            }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyList_GetItem(refs, i);
-                values[i] = PyObject_IsTrue(value);
+        checkArrays("fmi2GetBoolean", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
+            PyObject* refs = callGetter("get_boolean", "fmi2GetBoolean", vr, nvr);
+            for (std::size_t i = 0; i < nvr; i++) {
+                const int v = PyObject_IsTrue(PyList_GetItem(refs, i));
+                if (v < 0) {
+                    Py_DECREF(refs);
+                    handle_py_exception("fmi2GetBoolean");
+                }
+                values[i] = v ? fmi2True : fmi2False;
             }
             Py_DECREF(refs);
             clearLogBuffer();
+            return fmi2OK;
         });
     }
 
-    void GetString(const fmi2ValueReference* vr, std::size_t nvr, fmi2String* values) const override
+    fmi2Status GetString(const fmi2ValueReference* vr, std::size_t nvr, fmi2String* values) const override
     {
-        py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
+        checkArrays("fmi2GetString", vr, values, nvr);
+        return py_safe_run([this, &vr, nvr, &values]() {
             clearStrBuffer();
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-            auto refs = PyObject_CallMethod(pInstance_, "get_string", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
-                handle_py_exception("[getString] PyObject_CallMethod", gilState);
-            }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyUnicode_AsEncodedString(PyList_GetItem(refs, i), "utf-8", nullptr);
+            PyObject* refs = callGetter("get_string", "fmi2GetString", vr, nvr);
+            for (std::size_t i = 0; i < nvr; i++) {
+                PyObject* item = PyList_GetItem(refs, i);
+                PyObject* value = (item != nullptr && PyUnicode_Check(item)) ?
+                    PyUnicode_AsEncodedString(item, "utf-8", "backslashreplace") : nullptr;
+                if (value == nullptr) {
+                    Py_DECREF(refs);
+                    if (PyErr_Occurred()) handle_py_exception("fmi2GetString");
+                    throw status_error(fmi2Error, "fmi2GetString: the slave returned a value that is not a string");
+                }
                 values[i] = PyBytes_AsString(value);
                 strBuffer.emplace_back(value);
             }
             Py_DECREF(refs);
             clearLogBuffer();
+            return fmi2OK;
         });
     }
 
-    void GetFMUstate(fmi2FMUstate& state) override
+    // blade-sim patch: the FMU states are Python objects that this instance made and keeps in states_ until they
+    // are freed; any other pointer (another instance's, a freed one, garbage) is refused with fmi2Error before it
+    // is used. A state given to fmi2GetFMUstate/fmi2DeSerializeFMUstate is replaced (FMI: *FMUstate re-used).
+    fmi2Status GetFMUstate(fmi2FMUstate& state) override
     {
-        py_safe_run([this, &state](PyGILState_STATE gilState) {
+        return py_safe_run([this, &state]() {
             auto f = PyObject_CallMethod(pInstance_, "_get_fmu_state", nullptr);
             if (f == nullptr) {
-                handle_py_exception("[_get_fmu_state] PyObject_CallMethod", gilState);
+                handle_py_exception("fmi2GetFMUstate");
             }
-            state = reinterpret_cast<fmi2FMUstate*>(f);
+            adopt(state, f);
             clearLogBuffer();
+            return fmi2OK;
         });
     }
 
-    void SetFMUstate(const fmi2FMUstate& state) override
+    fmi2Status SetFMUstate(const fmi2FMUstate& state) override
     {
-        py_safe_run([this, &state](PyGILState_STATE gilState) {
-            auto pyState = reinterpret_cast<PyObject*>(state);
-            auto f = PyObject_CallMethod(pInstance_, "_set_fmu_state", "(O)", pyState);
-            if (f == nullptr) {
-                handle_py_exception("[_set_fmu_state] PyObject_CallMethod", gilState);
-            }
-            clearLogBuffer();
+        return py_safe_run([this, &state]() {
+            auto pyState = known(state, "fmi2SetFMUstate");
+            return finish(PyObject_CallMethod(pInstance_, "_set_fmu_state", "(O)", pyState), "fmi2SetFMUstate");
         });
     }
 
-    void FreeFMUstate(fmi2FMUstate& state) override
+    fmi2Status FreeFMUstate(fmi2FMUstate& state) override
     {
-        py_safe_run([this, &state](PyGILState_STATE gilState) {
-            auto f = reinterpret_cast<PyObject*>(state);
-            Py_XDECREF(f);
+        return py_safe_run([this, &state]() {
+            if (state == nullptr) return fmi2OK; // FMI: a NULL state is ignored
+            auto pyState = known(state, "fmi2FreeFMUstate");
+            states_.erase(pyState);
+            Py_DECREF(pyState);
+            state = nullptr;
+            return fmi2OK;
         });
     }
 
     size_t SerializedFMUstateSize(const fmi2FMUstate& state) override
     {
-        size_t size;
-        py_safe_run([this, &state, &size](PyGILState_STATE gilState) {
-            auto pyState = reinterpret_cast<PyObject*>(state);
-            PyObject* pyStateBytes = PyObject_CallMethod(pClass_, "_fmu_state_to_bytes", "(O)", pyState);
-            if (pyStateBytes == nullptr) {
-                handle_py_exception("[SerializedFMUstateSize] PyObject_CallMethod", gilState);
-            }
-            size = PyBytes_Size(pyStateBytes);
-            Py_DECREF(pyStateBytes);
+        return py_safe_run([this, &state]() {
+            PyObject* b = stateBytes(state, "fmi2SerializedFMUstateSize");
+            const size_t size = static_cast<size_t>(PyBytes_Size(b));
+            Py_DECREF(b);
             clearLogBuffer();
-        });
-        return size;
-    }
-
-    void SerializeFMUstate(const fmi2FMUstate& state, fmi2Byte* bytes, size_t size) override
-    {
-        py_safe_run([this, &state, &bytes, size](PyGILState_STATE gilState) {
-            auto pyState = reinterpret_cast<PyObject*>(state);
-            PyObject* pyStateBytes = PyObject_CallMethod(pClass_, "_fmu_state_to_bytes", "(O)", pyState);
-            if (pyStateBytes == nullptr) {
-                handle_py_exception("[SerializeFMUstate] PyObject_CallMethod", gilState);
-            }
-            char* c = PyBytes_AsString(pyStateBytes);
-            if (c == nullptr) {
-                handle_py_exception("[SerializeFMUstate] PyBytes_AsString", gilState);
-            }
-            for (int i = 0; i < size; i++) {
-                bytes[i] = c[i];
-            }
-            Py_DECREF(pyStateBytes);
-            clearLogBuffer();
+            return size;
         });
     }
 
-    void DeSerializeFMUstate(const fmi2Byte bytes[], size_t size, fmi2FMUstate& state) override
+    fmi2Status SerializeFMUstate(const fmi2FMUstate& state, fmi2Byte* bytes, size_t size) override
     {
-        py_safe_run([this, &bytes, size, &state](PyGILState_STATE gilState) {
-            PyObject* pyStateBytes = PyBytes_FromStringAndSize(bytes, size);
-            if (pyStateBytes == nullptr) {
-                handle_py_exception("[DeSerializeFMUstate] PyBytes_FromStringAndSize", gilState);
+        return py_safe_run([this, &state, &bytes, size]() {
+            PyObject* b = stateBytes(state, "fmi2SerializeFMUstate");
+            const size_t n = static_cast<size_t>(PyBytes_Size(b));
+            if (bytes == nullptr || size < n) {
+                Py_DECREF(b);
+                throw status_error(fmi2Error, "fmi2SerializeFMUstate: a buffer of " + std::to_string(size) +
+                    " bytes, the state needs " + std::to_string(n) + " (fmi2SerializedFMUstateSize)");
             }
-            PyObject* pyState = PyObject_CallMethod(pClass_, "_fmu_state_from_bytes", "(O)", pyStateBytes);
+            std::memcpy(bytes, PyBytes_AsString(b), n);
+            Py_DECREF(b);
+            clearLogBuffer();
+            return fmi2OK;
+        });
+    }
+
+    fmi2Status DeSerializeFMUstate(const fmi2Byte bytes[], size_t size, fmi2FMUstate& state) override
+    {
+        return py_safe_run([this, &bytes, size, &state]() {
+            if (bytes == nullptr && size > 0) {
+                throw status_error(fmi2Error, "fmi2DeSerializeFMUstate: serializedState is NULL");
+            }
+            if (size > static_cast<size_t>(PY_SSIZE_T_MAX)) {
+                throw status_error(fmi2Error, "fmi2DeSerializeFMUstate: size " + std::to_string(size) + " too large");
+            }
+            PyObject* pyStateBytes = PyBytes_FromStringAndSize(bytes, static_cast<Py_ssize_t>(size));
+            if (pyStateBytes == nullptr) {
+                handle_py_exception("fmi2DeSerializeFMUstate");
+            }
+            // blade-sim patch: called on the instance (which checks that the state is its model's), not the class
+            PyObject* pyState = PyObject_CallMethod(pInstance_, "_fmu_state_from_bytes", "(O)", pyStateBytes);
+            Py_DECREF(pyStateBytes);
             if (pyState == nullptr) {
-                handle_py_exception("[DeSerializeFMUstate] PyObject_CallMethod", gilState);
+                handle_py_exception("fmi2DeSerializeFMUstate");
             }
-            state = reinterpret_cast<fmi2FMUstate*>(pyState);
-            Py_DECREF(pyStateBytes);
+            adopt(state, pyState);
             clearLogBuffer();
+            return fmi2OK;
         });
     }
 
     ~PySlaveInstance() override
     {
-        py_safe_run([this](PyGILState_STATE) {
+        py_safe_run([this]() {
+            // blade-sim patch: the slave's free_instance() when it has one (it closes what it holds open, e.g. a
+            // recording, when the host frees the instance without fmi2Terminate), and the states not freed
+            if (pInstance_ != nullptr && PyObject_HasAttrString(pInstance_, "free_instance")) {
+                PyObject* f = PyObject_CallMethod(pInstance_, "free_instance", nullptr);
+                Py_XDECREF(f);
+                PyErr_Clear();
+            }
+            for (PyObject* s : states_) {
+                Py_DECREF(s);
+            }
+            states_.clear();
             cleanPyObject();
         });
     }
@@ -572,9 +607,10 @@ public:
 private:
     fmu_data data_;
 
-    PyObject* pClass_;
+    PyObject* pClass_{};
     PyObject* pInstance_{};
     PyObject* pMessages_{};
+    std::unordered_set<PyObject*> states_;
 
     mutable std::vector<PyObject*> strBuffer;
     mutable std::vector<PyObject*> logStrBuffer;
@@ -592,6 +628,106 @@ private:
     void log(fmi2Status s, const std::string& category, const std::string& message) const
     {
         data_.fmiLogger->log(s, category, message);
+    }
+
+    template<class T>
+    static void checkArrays(const char* what, const fmi2ValueReference* vr, const T* values, std::size_t nvr)
+    {
+        if (nvr > 0 && (vr == nullptr || values == nullptr)) {
+            throw status_error(fmi2Error, std::string(what) + ": vr or value is NULL with nvr = " + std::to_string(nvr));
+        }
+    }
+
+    // the value references as a list of Python ints (unsigned: upstream's "i" made 4294967295 into -1)
+    static PyObject* valueReferences(const fmi2ValueReference* vr, std::size_t nvr)
+    {
+        PyObject* vrs = PyList_New(static_cast<Py_ssize_t>(nvr));
+        for (std::size_t i = 0; vrs != nullptr && i < nvr; i++) {
+            PyList_SetItem(vrs, static_cast<Py_ssize_t>(i), PyLong_FromUnsignedLong(vr[i]));
+        }
+        return vrs;
+    }
+
+    // a method's result: its status (see resultStatus), or the exception it raised thrown as status_error
+    fmi2Status finish(PyObject* f, const char* what) const
+    {
+        if (f == nullptr) {
+            handle_py_exception(what);
+        }
+        const fmi2Status status = resultStatus(f);
+        Py_DECREF(f);
+        clearLogBuffer();
+        return status;
+    }
+
+    fmi2Status callSetter(const char* method, const char* what, PyObject* vrs, PyObject* refs) const
+    {
+        if (vrs == nullptr || refs == nullptr || PyErr_Occurred()) {
+            Py_XDECREF(vrs);
+            Py_XDECREF(refs);
+            handle_py_exception(what);
+        }
+        auto f = PyObject_CallMethod(pInstance_, method, "(OO)", vrs, refs);
+        Py_DECREF(vrs);
+        Py_DECREF(refs);
+        return finish(f, what);
+    }
+
+    // the getter's result, checked to be a list of nvr values (a new reference)
+    PyObject* callGetter(const char* method, const char* what, const fmi2ValueReference* vr, std::size_t nvr) const
+    {
+        PyObject* vrs = valueReferences(vr, nvr);
+        if (vrs == nullptr) {
+            handle_py_exception(what);
+        }
+        auto refs = PyObject_CallMethod(pInstance_, method, "(O)", vrs);
+        Py_DECREF(vrs);
+        if (refs == nullptr) {
+            handle_py_exception(what);
+        }
+        if (!PyList_Check(refs) || PyList_Size(refs) != static_cast<Py_ssize_t>(nvr)) {
+            Py_DECREF(refs);
+            clearLogBuffer();
+            throw status_error(fmi2Error, std::string(what) + ": the slave's " + method + " did not return a list of " +
+                std::to_string(nvr) + " values");
+        }
+        return refs;
+    }
+
+    PyObject* known(const fmi2FMUstate& state, const char* what) const
+    {
+        auto pyState = reinterpret_cast<PyObject*>(state);
+        if (state == nullptr || states_.count(pyState) == 0) {
+            throw status_error(fmi2Error, std::string(what) + ": not an FMU state of this instance (never made by it, "
+                "or already freed)");
+        }
+        return pyState;
+    }
+
+    void adopt(fmi2FMUstate& state, PyObject* pyState)
+    {
+        auto old = reinterpret_cast<PyObject*>(state);
+        if (old != nullptr && states_.count(old) != 0) {
+            states_.erase(old);
+            Py_DECREF(old);
+        }
+        states_.insert(pyState);
+        state = reinterpret_cast<fmi2FMUstate>(pyState);
+    }
+
+    // the serialized state (a new reference to bytes)
+    PyObject* stateBytes(const fmi2FMUstate& state, const char* what) const
+    {
+        auto pyState = known(state, what);
+        PyObject* b = PyObject_CallMethod(pInstance_, "_fmu_state_to_bytes", "(O)", pyState);
+        if (b == nullptr) {
+            handle_py_exception(what);
+        }
+        if (!PyBytes_Check(b)) {
+            Py_DECREF(b);
+            throw status_error(fmi2Error, std::string(what) + ": the slave's _fmu_state_to_bytes did not return bytes");
+        }
+        return b;
     }
 
     void clearStrBuffer() const
@@ -624,39 +760,55 @@ private:
         Py_XDECREF(pMessages_);
     }
 
-
-    void handle_py_exception(const std::string& what, PyGILState_STATE gilState) const
+    // The pending Python exception as (status, message): the status is the exception's fmi2_status attribute
+    // when it has one (fmi2Discard or fmi2Error; the slave's deliberate refusals, their message complete), else
+    // fmi2Error with "<what>: <type>: <message>".
+    std::pair<fmi2Status, std::string> fetch_exception(const std::string& what) const
     {
-        const auto err = PyErr_Occurred();
-        if (err != nullptr) {
-            cleanPyObject();
-
-            PyObject *pExcType, *pExcValue, *pExcTraceback;
-            PyErr_Fetch(&pExcType, &pExcValue, &pExcTraceback);
-
-            std::ostringstream oss;
-            oss << "Fatal py exception encountered: ";
-            oss << what << "\n";
-            if (pExcValue != nullptr) {
-                PyObject* pRepr = PyObject_Repr(pExcValue);
-                PyObject* pyStr = PyUnicode_AsEncodedString(pRepr, "utf-8", nullptr);
-                oss << PyBytes_AsString(pyStr);
-                Py_DECREF(pyStr);
-                Py_DECREF(pRepr);
-            } else {
-                oss << "unknown error";
-            }
-
+        PyObject *pExcType, *pExcValue, *pExcTraceback;
+        PyErr_Fetch(&pExcType, &pExcValue, &pExcTraceback);
+        PyErr_NormalizeException(&pExcType, &pExcValue, &pExcTraceback);
+        fmi2Status status = fmi2Error;
+        std::string message;
+        PyObject* st = pExcValue != nullptr ? PyObject_GetAttrString(pExcValue, "fmi2_status") : nullptr;
+        if (st != nullptr && PyLong_Check(st) && !PyBool_Check(st)) {
+            const long v = PyLong_AsLong(st);
+            status = v == fmi2Discard ? fmi2Discard : fmi2Error;
+            message = pyText(pExcValue);
+        } else {
             PyErr_Clear();
-
-            Py_XDECREF(pExcType);
-            Py_XDECREF(pExcValue);
-            Py_XDECREF(pExcTraceback);
-
-            PyGILState_Release(gilState);
-
-            throw fatal_error(oss.str());
+            PyObject* name = pExcType != nullptr ? PyObject_GetAttrString(pExcType, "__name__") : nullptr;
+            message = what + ": " + (name != nullptr ? pyText(name) : std::string("exception")) + ": " +
+                (pExcValue != nullptr ? pyText(pExcValue) : std::string("unknown error"));
+            Py_XDECREF(name);
         }
+        Py_XDECREF(st);
+        PyErr_Clear();
+        Py_XDECREF(pExcType);
+        Py_XDECREF(pExcValue);
+        Py_XDECREF(pExcTraceback);
+        return {status, message};
+    }
+
+    // blade-sim patch: a Python exception fails the call with fmi2Error (or the exception's fmi2_status) and its
+    // message; the instance lives on. Upstream made it fmi2Fatal and also released pClass_, pInstance_ and
+    // pMessages_ without clearing them, so that the next call on the instance used freed objects: the crash after
+    // two rejected fmi2DeSerializeFMUstate, the segfault of a getReal after a failed doStep.
+    [[noreturn]] void handle_py_exception(const std::string& what) const
+    {
+        auto [status, message] = fetch_exception(what);
+        clearLogBuffer(); // what the slave logged before it raised comes first
+        throw status_error(status, message);
+    }
+
+    // the instance cannot be made (fmi2Instantiate returns NULL): as upstream, without releasing anything
+    [[noreturn]] void handle_fatal_exception(const std::string& what) const
+    {
+        std::string message = "Fatal py exception encountered: " + what;
+        if (PyErr_Occurred()) {
+            message += "\n" + fetch_exception(what).second;
+        }
+        throw fatal_error(message);
     }
 };
 

@@ -4,11 +4,15 @@
 #include "fmi/fmi2Functions.h"
 #include "fmu_except.hpp"
 
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <regex>
+#include <unordered_set>
+#include <vector>
 
 namespace
 {
@@ -25,6 +29,7 @@ public:
 protected:
     void debugLog(fmi2Status s, const std::string& category, const std::string& message) override
     {
+        if (f_ == nullptr || f_->logger == nullptr) return; // blade-sim patch: no logger, no message
         f_->logger(f_->componentEnvironment, instanceName_.c_str(),
             s, category.empty() ? nullptr : category.c_str(), message.c_str());
     }
@@ -38,17 +43,53 @@ struct Fmi2Component
 {
 
     Fmi2Component(std::unique_ptr<pythonfmu::SlaveInstance> slave, std::unique_ptr<Fmi2Logger> logger)
-        : lastSuccessfulTime{std::numeric_limits<double>::quiet_NaN()}
+        : logger(std::move(logger))
         , slave(std::move(slave))
-        , logger(std::move(logger))
     { }
 
     double lastSuccessfulTime{0};
     bool wantsToTerminate{false};
 
-    std::unique_ptr<pythonfmu::SlaveInstance> slave;
+    // blade-sim patch: the logger is declared first, so that it outlives the slave (members are destroyed in
+    // reverse order; upstream destroyed the logger first and the slave's destructor then logged through it)
     std::unique_ptr<Fmi2Logger> logger;
+    std::unique_ptr<pythonfmu::SlaveInstance> slave;
 };
+
+// blade-sim patch: the live instances. Every entry point looks its component up here and returns fmi2Error for
+// anything else (NULL, a freed instance, a second fmi2FreeInstance), instead of dereferencing it.
+std::mutex liveMutex;
+std::unordered_set<const void*>& live()
+{
+    static auto* set = new std::unordered_set<const void*>(); // never destroyed: usable in exit handlers
+    return *set;
+}
+
+Fmi2Component* lookup(fmi2Component c)
+{
+    const auto lock = std::lock_guard{liveMutex};
+    return live().count(c) != 0 ? static_cast<Fmi2Component*>(c) : nullptr;
+}
+
+// One FMI call on a live component: the slave's status, or the status and message of what it threw.
+template<class F>
+fmi2Status guarded(fmi2Component c, const char* what, F&& f)
+{
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    try {
+        return f(*component);
+    } catch (const pythonfmu::status_error& e) {
+        component->logger->log(e.status, e.what());
+        return e.status;
+    } catch (const pythonfmu::fatal_error& e) {
+        component->logger->log(fmi2Fatal, e.what());
+        return fmi2Fatal;
+    } catch (const std::exception& e) {
+        component->logger->log(fmi2Error, std::string(what) + ": " + e.what());
+        return fmi2Error;
+    }
+}
 
 } // namespace
 
@@ -81,6 +122,17 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
     fmi2Boolean visible,
     fmi2Boolean loggingOn)
 {
+    // blade-sim patch: the arguments checked (upstream dereferenced NULL ones), co-simulation only
+    auto logger = std::make_unique<Fmi2Logger>(instanceName != nullptr ? instanceName : "", functions);
+    logger->setDebugLogging(loggingOn);
+    if (instanceName == nullptr || fmuResourceLocation == nullptr || functions == nullptr) {
+        logger->log(fmi2Error, "fmi2Instantiate: instanceName, fmuResourceLocation and functions must not be NULL");
+        return nullptr;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        logger->log(fmi2Error, "fmi2Instantiate: this FMU is for co-simulation only (fmuType = fmi2CoSimulation)");
+        return nullptr;
+    }
 
     // Convert URI %20 to space
     auto resources = std::regex_replace(std::string(fmuResourceLocation), std::regex("%20"), " ");
@@ -94,9 +146,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
 #endif
     }
 
-    auto logger = std::make_unique<Fmi2Logger>(instanceName, functions);
-    logger->setDebugLogging(loggingOn);
-
     try {
 
         auto instance = pythonfmu::createInstance(
@@ -107,6 +156,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
                 nullptr});
 
         auto component = std::make_unique<Fmi2Component>(std::move(instance), std::move(logger));
+        const auto lock = std::lock_guard{liveMutex};
+        live().insert(component.get());
         return component.release();
     } catch (const std::exception& e) {
         logger->log(fmi2Fatal, e.what());
@@ -117,10 +168,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
 
 void fmi2FreeInstance(fmi2Component c)
 {
-    if (c) {
-        const auto component = static_cast<Fmi2Component*>(c);
-        delete component;
+    {
+        const auto lock = std::lock_guard{liveMutex};
+        if (live().erase(c) == 0) return; // NULL, unknown or already freed: nothing to do
     }
+    delete static_cast<Fmi2Component*>(c);
 }
 
 
@@ -130,14 +182,19 @@ fmi2Status fmi2SetDebugLogging(
     size_t nCategories,
     const fmi2String categories[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    if (nCategories > 0 && categories == nullptr) {
+        component->logger->log(fmi2Error, "fmi2SetDebugLogging: categories is NULL with nCategories > 0");
+        return fmi2Error;
+    }
 
     std::vector<std::string> categoriesVec;
     if (nCategories > 0) {
         // Convert categories to std::vector<std::string>
         categoriesVec.reserve(nCategories);
         for (size_t i = 0; i < nCategories; ++i) {
-            categoriesVec.emplace_back(categories[i]);
+            if (categories[i] != nullptr) categoriesVec.emplace_back(categories[i]);
         }
     }
 
@@ -155,84 +212,44 @@ fmi2Status fmi2SetupExperiment(
     fmi2Boolean stopTimeDefined,
     fmi2Real stopTime)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SetupExperiment(
+    return guarded(c, "fmi2SetupExperiment", [&](Fmi2Component& component) {
+        return component.slave->SetupExperiment(
             startTime,
             stopTimeDefined ? std::optional(stopTime) : std::nullopt,
             toleranceDefined ? std::optional(tolerance) : std::nullopt);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    });
 }
 
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->EnterInitializationMode();
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2EnterInitializationMode", [&](Fmi2Component& component) {
+        return component.slave->EnterInitializationMode();
+    });
 }
 
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->ExitInitializationMode();
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2ExitInitializationMode", [&](Fmi2Component& component) {
+        return component.slave->ExitInitializationMode();
+    });
 }
 
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->Terminate();
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2Terminate", [&](Fmi2Component& component) {
+        return component.slave->Terminate();
+    });
 }
 
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->Reset();
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2Reset", [&](Fmi2Component& component) {
+        return component.slave->Reset();
+    });
 }
 
 
@@ -242,17 +259,9 @@ fmi2Status fmi2GetReal(
     size_t nvr,
     fmi2Real value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->GetReal(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2GetReal", [&](Fmi2Component& component) {
+        return component.slave->GetReal(vr, nvr, value);
+    });
 }
 
 fmi2Status fmi2GetInteger(
@@ -261,17 +270,9 @@ fmi2Status fmi2GetInteger(
     size_t nvr,
     fmi2Integer value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->GetInteger(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2GetInteger", [&](Fmi2Component& component) {
+        return component.slave->GetInteger(vr, nvr, value);
+    });
 }
 
 fmi2Status fmi2GetBoolean(
@@ -280,17 +281,9 @@ fmi2Status fmi2GetBoolean(
     size_t nvr,
     fmi2Boolean value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->GetBoolean(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2GetBoolean", [&](Fmi2Component& component) {
+        return component.slave->GetBoolean(vr, nvr, value);
+    });
 }
 
 fmi2Status fmi2GetString(
@@ -299,17 +292,9 @@ fmi2Status fmi2GetString(
     size_t nvr,
     fmi2String value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->GetString(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2GetString", [&](Fmi2Component& component) {
+        return component.slave->GetString(vr, nvr, value);
+    });
 }
 
 
@@ -319,17 +304,9 @@ fmi2Status fmi2SetReal(
     size_t nvr,
     const fmi2Real value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SetReal(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2SetReal", [&](Fmi2Component& component) {
+        return component.slave->SetReal(vr, nvr, value);
+    });
 }
 
 fmi2Status fmi2SetInteger(
@@ -338,17 +315,9 @@ fmi2Status fmi2SetInteger(
     size_t nvr,
     const fmi2Integer value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SetInteger(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2SetInteger", [&](Fmi2Component& component) {
+        return component.slave->SetInteger(vr, nvr, value);
+    });
 }
 
 fmi2Status fmi2SetBoolean(
@@ -357,17 +326,9 @@ fmi2Status fmi2SetBoolean(
     size_t nvr,
     const fmi2Boolean value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SetBoolean(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2SetBoolean", [&](Fmi2Component& component) {
+        return component.slave->SetBoolean(vr, nvr, value);
+    });
 }
 
 fmi2Status fmi2SetString(
@@ -376,17 +337,9 @@ fmi2Status fmi2SetString(
     size_t nvr,
     const fmi2String value[])
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SetString(vr, nvr, value);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2SetString", [&](Fmi2Component& component) {
+        return component.slave->SetString(vr, nvr, value);
+    });
 }
 
 
@@ -394,51 +347,29 @@ fmi2Status fmi2GetFMUstate(
     fmi2Component c,
     fmi2FMUstate* state)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->GetFMUstate(*state);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2GetFMUstate", [&](Fmi2Component& component) {
+        if (state == nullptr) throw pythonfmu::status_error(fmi2Error, "fmi2GetFMUstate: FMUstate is NULL");
+        return component.slave->GetFMUstate(*state);
+    });
 }
 
 fmi2Status fmi2SetFMUstate(
     fmi2Component c,
     fmi2FMUstate state)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SetFMUstate(state);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2SetFMUstate", [&](Fmi2Component& component) {
+        return component.slave->SetFMUstate(state);
+    });
 }
 
 fmi2Status fmi2FreeFMUstate(
     fmi2Component c,
     fmi2FMUstate* state)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->FreeFMUstate(*state);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2FreeFMUstate", [&](Fmi2Component& component) {
+        if (state == nullptr) throw pythonfmu::status_error(fmi2Error, "fmi2FreeFMUstate: FMUstate is NULL");
+        return component.slave->FreeFMUstate(*state);
+    });
 }
 
 fmi2Status fmi2SerializedFMUstateSize(
@@ -446,17 +377,11 @@ fmi2Status fmi2SerializedFMUstateSize(
     fmi2FMUstate state,
     size_t* size)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        *size = component->slave->SerializedFMUstateSize(state);
+    return guarded(c, "fmi2SerializedFMUstateSize", [&](Fmi2Component& component) {
+        if (size == nullptr) throw pythonfmu::status_error(fmi2Error, "fmi2SerializedFMUstateSize: size is NULL");
+        *size = component.slave->SerializedFMUstateSize(state);
         return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    });
 }
 
 fmi2Status fmi2SerializeFMUstate(
@@ -465,17 +390,9 @@ fmi2Status fmi2SerializeFMUstate(
     fmi2Byte bytes[],
     size_t size)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->SerializeFMUstate(state, bytes, size);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2SerializeFMUstate", [&](Fmi2Component& component) {
+        return component.slave->SerializeFMUstate(state, bytes, size);
+    });
 }
 
 fmi2Status fmi2DeSerializeFMUstate(
@@ -484,17 +401,10 @@ fmi2Status fmi2DeSerializeFMUstate(
     size_t size,
     fmi2FMUstate* state)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        component->slave->DeSerializeFMUstate(bytes, size, *state);
-        return fmi2OK;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+    return guarded(c, "fmi2DeSerializeFMUstate", [&](Fmi2Component& component) {
+        if (state == nullptr) throw pythonfmu::status_error(fmi2Error, "fmi2DeSerializeFMUstate: FMUstate is NULL");
+        return component.slave->DeSerializeFMUstate(bytes, size, *state);
+    });
 }
 
 
@@ -507,7 +417,9 @@ fmi2Status fmi2GetDirectionalDerivative(
     const fmi2Real[],
     fmi2Real[])
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Error,
         "cppfmu",
         "FMI function not supported: fmi2GetDirectionalDerivative");
@@ -521,7 +433,9 @@ fmi2Status fmi2SetRealInputDerivatives(
     const fmi2Integer[],
     const fmi2Real[])
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Error,
         "cppfmu",
         "FMI function not supported: fmi2SetRealInputDerivatives");
@@ -535,7 +449,9 @@ fmi2Status fmi2GetRealOutputDerivatives(
     const fmi2Integer[],
     fmi2Real[])
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Error,
         "cppfmu",
         "FMI function not supported: fmiGetRealOutputDerivatives");
@@ -548,33 +464,24 @@ fmi2Status fmi2DoStep(
     fmi2Real communicationStepSize,
     fmi2Boolean /*noSetFMUStatePriorToCurrentPoint*/)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
-    try {
-        double endTime = currentCommunicationPoint;
-        const auto ok = component->slave->DoStep(
-            currentCommunicationPoint,
-            communicationStepSize);
-        if (ok) {
-            component->lastSuccessfulTime =
-                currentCommunicationPoint + communicationStepSize;
-            return fmi2OK;
+    return guarded(c, "fmi2DoStep", [&](Fmi2Component& component) {
+        const auto status = component.slave->DoStep(currentCommunicationPoint, communicationStepSize);
+        if (status == fmi2OK || status == fmi2Warning) {
+            component.lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
+            component.wantsToTerminate = false;
+        } else if (status == fmi2Discard) {
+            component.lastSuccessfulTime = currentCommunicationPoint;
+            component.wantsToTerminate = true;
         }
-
-        component->lastSuccessfulTime = endTime;
-        component->wantsToTerminate = true;
-        return fmi2Discard;
-    } catch (const pythonfmu::fatal_error& e) {
-        component->logger->log(fmi2Fatal, e.what());
-        return fmi2Fatal;
-    } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
-        return fmi2Error;
-    }
+        return status;
+    });
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Error,
         "FMI function not supported: fmi2CancelStep");
     return fmi2Error;
@@ -587,7 +494,9 @@ fmi2Status fmi2GetStatus(
     const fmi2StatusKind,
     fmi2Status*)
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Error,
         "FMI function not supported: fmi2GetStatus");
     return fmi2Error;
@@ -598,7 +507,8 @@ fmi2Status fmi2GetRealStatus(
     const fmi2StatusKind s,
     fmi2Real* value)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
+    const auto component = lookup(c);
+    if (component == nullptr || value == nullptr) return fmi2Error;
     if (s == fmi2LastSuccessfulTime) {
         *value = component->lastSuccessfulTime;
         return fmi2OK;
@@ -615,7 +525,9 @@ fmi2Status fmi2GetIntegerStatus(
     const fmi2StatusKind,
     fmi2Integer*)
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Discard,
         "FMI function not supported: fmi2GetIntegerStatus");
     return fmi2Discard;
@@ -626,7 +538,8 @@ fmi2Status fmi2GetBooleanStatus(
     const fmi2StatusKind s,
     fmi2Boolean* value)
 {
-    const auto component = static_cast<Fmi2Component*>(c);
+    const auto component = lookup(c);
+    if (component == nullptr || value == nullptr) return fmi2Error;
     if (s == fmi2Terminated) {
         *value = component->wantsToTerminate ? fmi2True : fmi2False;
         return fmi2OK;
@@ -641,7 +554,9 @@ fmi2Status fmi2GetStringStatus(
     const fmi2StatusKind,
     fmi2String*)
 {
-    static_cast<Fmi2Component*>(c)->logger->log(
+    const auto component = lookup(c);
+    if (component == nullptr) return fmi2Error;
+    component->logger->log(
         fmi2Discard, "FMI function not supported: fmi2GetStringStatus");
     return fmi2Discard;
 }
