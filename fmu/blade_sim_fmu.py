@@ -849,6 +849,10 @@ class BladeSim(Fmi2Slave):
             unit = self._units.get(sv.get("name"))
             if unit and unit != "1":
                 sv.find("Real").set("unit", unit)
+            if sv.get("name") in _INPUT_LIMITS and sv.get("causality") == "input":  # the signals table's range
+                lo, hi = _INPUT_LIMITS[sv.get("name")]
+                sv.find("Real").set("min", repr(float(lo)))
+                sv.find("Real").set("max", repr(float(hi)))
         units = sorted({u for u in self._units.values() if u and u != "1"})
         ud = Element("UnitDefinitions")
         for u in units:
