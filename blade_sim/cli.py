@@ -143,6 +143,8 @@ def cmd_stability(args) -> int:
     from .scenario import load_scenario
 
     sc = load_scenario(args.scenario)
+    if sc.tower is not None:  # the rotor on its tower as one periodic system
+        return _stability_rotor(args, sc)
     if args.sweep:
         from .sweep import parse_sweep, sweep
 
@@ -202,6 +204,44 @@ def cmd_stability(args) -> int:
         print(f"{lab:10s} {z:12.6f} {zn:16.6f}")
     print(f"least stable: {st.least_stable('linear')} (linear), "
           + (f"{st.least_stable('linearized')} (linearized)" if st.linearized is not None else ""))
+    print(lr.sentence())
+    for n in st.notes:
+        print(f"note: {n}")
+    return 0
+
+
+def _stability_rotor(args, sc) -> int:
+    """``cmd_stability`` of a scenario with a ``[tower]`` table (``blade_sim.rotor``)."""
+    import warnings
+
+    from .operating import lift_range, trim_scenario
+    from .rotor import report_lines, rotor_of_scenario, rotor_stability
+
+    if args.sweep or args.out or args.plot:
+        raise InputError(sc.source, "tower", "--sweep, --out and --plot analyse the isolated blade: not yet for a "
+                         "scenario with a [tower] table")
+    trim_note = None
+    if args.trimmed:
+        sc, tp = trim_scenario(sc)
+        if tp.status != "trimmed":
+            print(f"blade-sim: error: V0 = {sc.inputs.V0:.4g} m/s is untrimmable: at most {tp.max_power / 1e3:.1f} kW",
+                  file=sys.stderr)
+            return 2
+        trim_note = f"trimmed theta_GS = {math.degrees(tp.theta_GS):.4f} deg"
+    system = rotor_of_scenario(sc)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # they are in st.notes, printed below
+        st = rotor_stability(system, linearized=not args.linear_only, check_steps=True)
+    out = st.summary()
+    lr = lift_range(system.model, system.inputs)
+    out.update(lr.summary())
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    lines = report_lines(sc.name, st)
+    if trim_note:
+        lines[0] += f" ({trim_note})"
+    print("\n".join(lines[:-len(st.notes)] if st.notes else lines))
     print(lr.sentence())
     for n in st.notes:
         print(f"note: {n}")

@@ -21,6 +21,7 @@ from .errors import InputError, read_toml
 from .integrators import METHODS
 from .model import Gust, Inputs, ModelOptions
 from .model.signals import signal
+from .tower import TOWER_KEYS, Tower, check_value
 
 __all__ = ["Scenario", "load_scenario", "load_blade_or_scenario", "scenario_from_dict", "scenario_toml",
            "scenario_name", "plain_stem"]
@@ -30,8 +31,9 @@ MAX_SUBSTEPS = 2_000_000_000  # integrator steps of a run: hours at most
 
 _SCHEMA = {
     "": {"blade", "name", "description", "rotor", "model", "operating", "wind", "tower_shadow", "gusts",
-         "simulation"},
-    "rotor": {"speed_rpm", "precone_deg"},
+         "simulation", "tower"},
+    "rotor": {"speed_rpm", "precone_deg", "blades"},
+    "tower": set(TOWER_KEYS),
     "model": {"n_modes", "x_A_over_l", "x_A", "damping", "gravity", "aero", "linear", "n_aero", "pitch_rate_terms"},
     "operating": {"V0_over_tip_speed", "V0", "theta_GS_deg", "inclination_deg", "induced"},
     "wind": {"shear_exponent", "shear_form", "hub_height"},
@@ -59,6 +61,11 @@ class Scenario:
     max_substep: float
     initial: str
     method: str = "etd"
+    tower: Tower | None = None  # the [tower] table: the rotor on its tower (``blade_sim.rotor``)
+
+    @property
+    def n_blades(self) -> int:
+        return self.turbine.n_blades
 
     @property
     def rotor_speed(self) -> float:
@@ -151,7 +158,8 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     rpm = rd.num(rotor, "rotor", "speed_rpm", PAPER.Omega * 30 / math.pi, 1.0, 200.0, "rpm")
     if "precone_deg" in rotor:
         blade = blade.with_(precone=math.radians(rd.num(rotor, "rotor", "precone_deg", 0.0, -30.0, 30.0, "deg")))
-    turbine = replace(PAPER, Omega=rpm * math.pi / 30)
+    blades = rd.integer(rotor, "rotor", "blades", PAPER.n_blades, 1, 100)
+    turbine = replace(PAPER, Omega=rpm * math.pi / 30, n_blades=blades)
 
     model = rd.table("model")
     n_modes = rd.integer(model, "model", "n_modes", 1, 1, 10)
@@ -240,13 +248,22 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", text: str = "", b
     initial = rd.choice(sim, "simulation", "initial", "periodic", ("periodic", "rest"))
     method = rd.choice(sim, "simulation", "method", "etd", METHODS)
 
+    tower = None
+    if "tower" in data:
+        tw = rd.table("tower")
+        for key in TOWER_KEYS:
+            if key not in tw:
+                raise InputError(source, f"tower.{key}", "missing: a [tower] table gives all of "
+                                 f"{', '.join(TOWER_KEYS)} (the Tower FMU's parameters)")
+        tower = Tower(**{key: check_value(source, f"tower.{key}", tw[key]) for key in TOWER_KEYS})
+
     options = ModelOptions(n_modes=n_modes, precone=blade.precone, x_A=x_A, hub_height=H, shear_form=shear_form,
                            shadow_amplitude=A, shadow_half_width=psi_w, gusts=tuple(gusts), damping=damping,
                            gravity=gravity, aero=aero, n_aero=n_aero, pitch_rate_terms=pitch_rate_terms)
     inputs = Inputs(V0=V0, shear_exponent=alpha, inclination=incl, theta_GS=theta)
     return Scenario(name=name, source=source, text=text, blade=blade, turbine=turbine, options=options,
                     inputs=inputs, induced=induced, linear=linear, duration=duration, output_dt=output_dt,
-                    max_substep=max_sub, initial=initial, method=method)
+                    max_substep=max_sub, initial=initial, method=method, tower=tower)
 
 
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")

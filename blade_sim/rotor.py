@@ -1,0 +1,594 @@
+"""The rotor on its tower as one periodic system: B identical blades (the one blade model, ``blade_sim.model``) on
+the tower top's fore-aft and side-side modes (``blade_sim.tower``), coupled as the co-simulation couples them
+(``fmu.cosim.CONNECTIONS``): the sum of the blades' ``hub_FZ`` drives the fore-aft mode, the sum of their
+``hub_FY`` the side-side one, and the tower top's acceleration and velocity are every blade's inputs
+``hub_acc_fa``/``_ss`` and ``hub_vel_fa``/``_ss``. Constant rotor speed Omega.
+
+State (the one place it is stated), with psi the azimuth of blade 1 (blade b at psi + 2 pi b / B, b = 0 .. B-1)
+and ' = d/dpsi as for the blade:
+
+    z = [q_1 (6N), ..., q_B (6N), x_fa, x_ss (m), v_fa, v_ss (m/s)],   x' = v / Omega,   v' = a / Omega,
+
+q_b the blade's nondimensional state (``blade_sim.model.signals.state_names``), x the tower-top displacements and
+v = dx/dt their velocities, a = dv/dt the accelerations (m/s^2).
+
+The algebraic loop, solved exactly: at fixed states the blades' rates q_b' and their hub forces F_b are affine in
+the hub acceleration a (it enters the blade equations as an inertial field load, H1 of ``blade_sim.model.kernel``,
+and the hub forces as the blade's inertial reaction), F = F0 + D a with D = sum_b dF_b/da from the model's own
+right-hand side and outputs at a = 0 and at the unit accelerations. The tower's m a = F(a) - k x - c v is then
+
+    (diag(m) - D) a = F0 - k x - c v,
+
+(D ~ -B M_b: the blades' mass is added to the tower's), and q_b' follows at that a. Nothing of the blade equations
+is repeated here: the model's compiled ``rhs``, ``rhs_jac`` and ``outputs`` are called per blade.
+
+The Jacobian dz'/dz follows by the chain rule with the implicit derivative da/dz = (diag(m) - D)^-1 (dF/dz at fixed
+a - [k, c]): the blade's exact Jacobian (``rhs_jac``) in its own state; the hub forces' derivatives in the blade
+state by central differences with unit steps (exact: they are quadratic in it at fixed inputs); the derivatives in
+the hub velocity (which enters the air velocity, non-polynomially through the drag factor) by a fourth-order
+central difference; those in a exactly (affine).
+
+The linear system (the paper's Eq. 25 for the rotor on its tower) is the first-order part about z = 0 of the
+coupled system of the blade's linear model (nl = 0): z' = G0(psi) + A0(psi) z with G0 = z'(psi, 0) and A0 the
+Jacobian at z = 0 (it keeps, as the blade keeps gravity's, the periodic stiffness of the hub acceleration's axial
+part at z = 0). Its periodic solution is Eq. 29 on the coupled fundamental matrix, z0 = (I - Phi)^-1 z_p; the
+linearized system (Eqs. 30-34) is the Jacobian of the nonlinear coupled system (nl = 1) along that orbit. Both
+monodromies come from fourth-order Magnus steps (``method="magnus"``, as ``blade_sim.periodic.floquet_pair``) or
+from classical RK4 (``method="rk4"``, the independent reference).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .errors import InputError, NumericalError
+from .floquet import FloquetResult, floquet
+from .model import BladeModel, Inputs
+from .model.jit import entry_point, plain
+from .model.kernel import rhs as _rhs
+from .model.kernel import rhs_jac as _rhs_jac
+from .model.outputs import outputs as _outputs
+from .model.signals import Input, Output
+from .stability import DOF_NAMES, mode_groups
+from .tower import Tower
+
+__all__ = ["RotorTower", "RotorStability", "rotor_stability", "TOWER_STATES"]
+
+TOWER_STATES = ("x_fa", "x_ss", "v_fa", "v_ss")  # after the blades' states, in this order
+_FA, _SS = 0, 1  # tower directions: fore-aft (ground Z, hub_FZ), side-side (ground Y, hub_FY)
+_HUB = (int(Output.hub_FZ), int(Output.hub_FY))  # the blade outputs that drive the tower, in direction order
+_ACC = (int(Input.hub_acc_fa), int(Input.hub_acc_ss))
+_VEL = (int(Input.hub_vel_fa), int(Input.hub_vel_ss))
+_H_VEL = 0.02  # m/s: step of the fourth-order difference in the hub velocity
+_C1 = 0.5 - math.sqrt(3.0) / 6.0  # Gauss-Legendre nodes on [0, 1]
+_C2 = 0.5 + math.sqrt(3.0) / 6.0
+MAGNUS_STEPS = 48  # default Magnus steps per revolution of the coupled system
+
+
+class _Blade:
+    """The compiled kernels of one blade model, called without the dispatcher's typing (or plain Python)."""
+
+    def __init__(self, model: BladeModel):
+        kd = model.data
+        n = model.n_states
+        q = np.zeros(n)
+        u = Inputs().vector(0.0)
+        self.kd = kd
+        if model.jit:
+            self.rhs = entry_point(_rhs, (0.0, q, u, 0.0, kd))
+            self.rhs_jac = entry_point(_rhs_jac, (0.0, q, u, 0.0, kd, np.empty((n, n))))
+            self.outputs = entry_point(_outputs, (0.0, q, q, u, 0.0, kd))
+        else:
+            self.rhs, self.rhs_jac, self.outputs = plain(_rhs), plain(_rhs_jac), plain(_outputs)
+
+    def loads(self, psi, q, u, nl):
+        """q' and the hub forces (F_fa, F_ss) = (hub_FZ, hub_FY), N, of the blade state q at azimuth psi."""
+        qd = self.rhs(psi, q, u, nl, self.kd)
+        out = self.outputs(psi, q, qd, u, nl, self.kd)
+        return qd, out[list(_HUB)]
+
+
+@dataclass(frozen=True, eq=False)
+class RotorTower:
+    """B identical blades of ``model`` at the operating point ``inputs`` (its nu set; its hub inputs are replaced
+    by the tower's motion) on ``tower``; see the module docstring for the state and the coupling."""
+
+    model: BladeModel
+    inputs: Inputs
+    tower: Tower
+    n_blades: int = 2
+    _k: _Blade = field(init=False, repr=False)
+
+    def __post_init__(self):
+        B = self.n_blades
+        if isinstance(B, bool) or not isinstance(B, (int, np.integer)) or not 1 <= B <= 100:
+            raise InputError("rotor", "blades", f"must be an integer in [1, 100], got {B!r}")
+        object.__setattr__(self, "_k", _Blade(self.model))
+
+    # --- layout
+    @property
+    def nb(self) -> int:
+        """States of one blade (6N)."""
+        return self.model.n_states
+
+    @property
+    def n_states(self) -> int:
+        return self.n_blades * self.nb + 4
+
+    @property
+    def Omega(self) -> float:
+        return self.model.Omega
+
+    def blade(self, b: int) -> slice:
+        """The states of blade b (0-based) in z."""
+        return slice(b * self.nb, (b + 1) * self.nb)
+
+    @property
+    def i_x(self) -> int:
+        """Index of x_fa (x_ss, v_fa, v_ss follow)."""
+        return self.n_blades * self.nb
+
+    def azimuth(self, psi: float, b: int) -> float:
+        return psi + 2.0 * math.pi * b / self.n_blades
+
+    def state_names(self) -> tuple[str, ...]:
+        from .model.signals import state_names
+
+        names = state_names(self.model.n_modes)
+        return tuple(f"b{b + 1}.{s}" for b in range(self.n_blades) for s in names) + TOWER_STATES
+
+    @property
+    def rotor_mass(self) -> float:
+        """The blades' mass that moves with the tower top, kg: B int m dx on the model's span quadrature (the mass
+        the hub forces' inertial reaction integrates)."""
+        kd = self.model.data
+        return float(self.n_blades * np.dot(kd.wa, kd.ma))
+
+    def tower_frequencies(self) -> np.ndarray:
+        """The tower's natural frequencies (fore-aft, side-side) with the rigid rotor's mass added, rad/s:
+        w sqrt(m / (m + B M_b)) (the hint that resolves their Floquet frequency)."""
+        return np.sqrt(self.tower.stiffness / (self.tower.mass + self.rotor_mass))
+
+    # --- the coupled right-hand side
+    def _u(self, psi, v, a):
+        u = self.inputs.vector(psi / self.Omega)
+        for d in (_FA, _SS):
+            u[_VEL[d]] = v[d]
+            u[_ACC[d]] = a[d]
+        return u
+
+    def _affine(self, psi, z, nl):
+        """Per blade the rates and hub forces at a = 0 and their (exact) derivatives in a, and the solved a."""
+        k = self._k
+        x = z[self.i_x:self.i_x + 2]
+        v = z[self.i_x + 2:self.i_x + 4]
+        F0 = np.zeros(2)
+        D = np.zeros((2, 2))
+        parts = []
+        for b in range(self.n_blades):
+            pb = self.azimuth(psi, b)
+            q = np.ascontiguousarray(z[self.blade(b)])
+            qd0, H0 = k.loads(pb, q, self._u(psi, v, (0.0, 0.0)), nl)
+            dR = np.empty((self.nb, 2))
+            for d in (_FA, _SS):
+                e = [0.0, 0.0]
+                e[d] = 1.0
+                qd, H = k.loads(pb, q, self._u(psi, v, e), nl)
+                dR[:, d] = qd - qd0
+                D[:, d] += H - H0
+            F0 += H0
+            parts.append((qd0, dR))
+        rhs = F0 - self.tower.stiffness * x - self.tower.damping * v
+        a = np.linalg.solve(np.diag(self.tower.mass) - D, rhs)
+        return a, D, parts
+
+    def rhs(self, psi: float, z: np.ndarray, linear: bool = False) -> np.ndarray:
+        """z' (d/dpsi) of the coupled system (the blades' nonlinear model, or their linear one when ``linear``)."""
+        z = np.asarray(z, dtype=float)
+        a, _, parts = self._affine(psi, z, 0.0 if linear else 1.0)
+        out = np.empty(self.n_states)
+        for b, (qd0, dR) in enumerate(parts):
+            out[self.blade(b)] = qd0 + dR @ a
+        out[self.i_x:self.i_x + 2] = z[self.i_x + 2:self.i_x + 4] / self.Omega
+        out[self.i_x + 2:] = a / self.Omega
+        return out
+
+    def hub_acceleration(self, psi: float, z: np.ndarray, linear: bool = False) -> np.ndarray:
+        """The tower-top acceleration (fore-aft, side-side), m/s^2, that solves the algebraic loop at z."""
+        return self._affine(psi, np.asarray(z, dtype=float), 0.0 if linear else 1.0)[0]
+
+    def jacobian(self, psi: float, z: np.ndarray, linear: bool = False):
+        """z' and its Jacobian dz'/dz (n, n) at z (see the module docstring)."""
+        z = np.asarray(z, dtype=float)
+        nl = 0.0 if linear else 1.0
+        k = self._k
+        n, nb, ix = self.n_states, self.nb, self.i_x
+        a, D, parts = self._affine(psi, z, nl)
+        v = z[ix + 2:ix + 4]
+        J = np.zeros((n, n))
+        dF = np.zeros((2, n))  # dF/dz at fixed a
+        dF[:, ix:ix + 2] -= np.diag(self.tower.stiffness)
+        dF[:, ix + 2:ix + 4] -= np.diag(self.tower.damping)
+        Jb = np.empty((nb, nb))
+        dRa = []
+        for b in range(self.n_blades):
+            pb = self.azimuth(psi, b)
+            sl = self.blade(b)
+            q = np.ascontiguousarray(z[sl])
+            u = self._u(psi, v, a)
+            k.rhs_jac(pb, q, u, nl, k.kd, Jb)
+            J[sl, sl] = Jb
+            e = np.zeros(nb)
+            for j in range(nb):  # hub forces: quadratic in q at fixed inputs, so unit central steps are exact
+                e[j] = 1.0
+                Hp = k.loads(pb, q + e, u, nl)[1]
+                Hm = k.loads(pb, q - e, u, nl)[1]
+                e[j] = 0.0
+                dF[:, sl.start + j] += 0.5 * (Hp - Hm)
+            h = _H_VEL
+            for d in (_FA, _SS):  # hub velocity: (8 (f(h) - f(-h)) - (f(2h) - f(-2h))) / (12 h)
+                vals = []
+                for s in (1.0, -1.0, 2.0, -2.0):
+                    vv = v.copy()
+                    vv[d] += s * h
+                    vals.append(k.loads(pb, q, self._u(psi, vv, a), nl))
+                J[sl, ix + 2 + d] = (8.0 * (vals[0][0] - vals[1][0]) - (vals[2][0] - vals[3][0])) / (12.0 * h)
+                dF[:, ix + 2 + d] += (8.0 * (vals[0][1] - vals[1][1]) - (vals[2][1] - vals[3][1])) / (12.0 * h)
+            dRa.append(parts[b][1])
+        da = np.linalg.solve(np.diag(self.tower.mass) - D, dF)  # (2, n)
+        out = np.empty(n)
+        for b in range(self.n_blades):
+            sl = self.blade(b)
+            J[sl] += dRa[b] @ da
+            out[sl] = parts[b][0] + dRa[b] @ a
+        Om = self.Omega
+        J[ix, ix + 2] = J[ix + 1, ix + 3] = 1.0 / Om
+        J[ix + 2:] = da / Om
+        out[ix:ix + 2] = v / Om
+        out[ix + 2:] = a / Om
+        return out, J
+
+    # --- labels
+    def groups(self):
+        """Mode groups (label -> (displacement indices, rate indices)) in the coordinates of ``floquet``'s
+        labelling (``label_transform``), and their frequency hints (per rev)."""
+        bgroups, bhints = mode_groups(self.model)
+        groups, hints = {}, {}
+        names = ("sym", "antisym") if self.n_blades == 2 else tuple(f"blade {b + 1}" for b in range(self.n_blades))
+        for b, pre in enumerate(names):
+            o = b * self.nb
+            for lab, (dd, rr) in bgroups.items():
+                groups[f"{pre} {lab}"] = (tuple(o + i for i in dd), tuple(o + i for i in rr))
+                hints[f"{pre} {lab}"] = bhints[lab]
+        w = self.tower_frequencies() / self.Omega
+        for d, name in ((_FA, "tower fa"), (_SS, "tower ss")):
+            groups[name] = ((self.i_x + d,), (self.i_x + 2 + d,))
+            hints[name] = float(w[d])
+        return groups, hints
+
+    def label_transform(self) -> np.ndarray:
+        """The orthogonal T of the labelling coordinates y = T z: for two blades (q_1 + q_2)/sqrt 2 and
+        (q_1 - q_2)/sqrt 2 (the symmetric and antisymmetric motions) in the blades' places; the identity else."""
+        n = self.n_states
+        T = np.eye(n)
+        if self.n_blades == 2:
+            nb = self.nb
+            r = 1.0 / math.sqrt(2.0)
+            I = np.eye(nb)
+            T[:2 * nb, :2 * nb] = np.block([[r * I, r * I], [r * I, -r * I]])
+        return T
+
+    def floquet(self, Phi, trace_integral) -> FloquetResult:
+        """Floquet exponents of a monodromy of this system, labelled by participation (``groups``)."""
+        groups, hints = self.groups()
+        T = self.label_transform()
+        return floquet(T @ Phi @ T.T, 2 * math.pi, trace_integral=trace_integral, frequency_hint=hints,
+                       groups=groups)
+
+    # --- the mesh
+    def mesh(self, psi0: float, n_steps: int) -> np.ndarray:
+        """Step boundaries over [psi0, psi0 + 2 pi]: with a tower shadow, breakpoints at the edges of every blade's
+        shadow sector and steps three times finer inside them (as ``blade_sim.integrators.mesh`` for one blade)."""
+        two_pi = 2.0 * math.pi
+        kd = self.model.data
+        if kd.shadow_amplitude == 0.0:
+            return psi0 + two_pi * np.arange(n_steps + 1) / n_steps
+        w = float(kd.shadow_half_width)
+        centres = [-2.0 * math.pi * b / self.n_blades for b in range(self.n_blades)]
+
+        def inside(p):
+            return any(abs(math.atan2(math.sin(p - c), math.cos(p - c))) < w for c in centres)
+
+        pts = {psi0, psi0 + two_pi}
+        for c in centres:
+            for e in (c - w, c + w):
+                x = e + two_pi * math.ceil((psi0 - e) / two_pi)
+                if psi0 + 1e-12 < x < psi0 + two_pi - 1e-12:
+                    pts.add(x)
+        pts = sorted(pts)
+        seg = [(a, b, inside(0.5 * (a + b))) for a, b in zip(pts[:-1], pts[1:])]
+        L_in = sum(b - a for a, b, i in seg if i)
+        L_out = two_pi - L_in
+        h_out = (3.0 * L_in + L_out) / n_steps
+        out = [pts[0]]
+        for a, b, i in seg:
+            hmax = h_out / 3.0 if i else h_out
+            m = max(1, math.ceil((b - a) / hmax - 1e-9))
+            out += list(a + (b - a) * np.arange(1, m + 1) / m)
+        return np.array(out)
+
+
+# ------------------------------------------------------------------------------------------ monodromy matrices
+
+def _magnus(A1, A2, h, tau):
+    """Fourth-order Magnus exponent over [0, tau] of A(s) linear through A1 = A(c1 h), A2 = A(c2 h)."""
+    b = (A2 - A1) / ((_C2 - _C1) * h)
+    a = A1 - _C1 * h * b
+    return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * (a @ b - b @ a)
+
+
+def _linear_aug(sys: RotorTower, psi):
+    """The augmented matrix [[A0, G0], [0, 0]] of the linear system at psi."""
+    n = sys.n_states
+    G0, A0 = sys.jacobian(psi, np.zeros(n), linear=True)
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A0
+    M[:n, n] = G0
+    return M
+
+
+def _magnus_pair(sys: RotorTower, psi0, n_steps, linearized):
+    n = sys.n_states
+    steps = sys.mesh(psi0, n_steps)
+    M = np.eye(n + 1)
+    subs = []
+    trL = 0.0
+    for k in range(len(steps) - 1):
+        a, h = steps[k], steps[k + 1] - steps[k]
+        A1 = _linear_aug(sys, a + _C1 * h)
+        A2 = _linear_aug(sys, a + _C2 * h)
+        trL += 0.5 * h * (np.trace(A1) + np.trace(A2))
+        E = [scipy.linalg.expm(_magnus(A1, A2, h, t)) for t in (_C1 * h, _C2 * h, h)] if linearized else \
+            [None, None, scipy.linalg.expm(_magnus(A1, A2, h, h))]
+        subs.append(E)
+        M = E[2] @ M
+    Phi, qp = M[:n, :n].copy(), M[:n, n].copy()
+    PhiN, trN = None, math.nan
+    z0 = _eq29(Phi, qp)
+    if linearized:
+        y = np.append(z0, 1.0)
+        PhiN = np.eye(n)
+        trN = 0.0
+        for k in range(len(steps) - 1):
+            a, h = steps[k], steps[k + 1] - steps[k]
+            As = [sys.jacobian(a + c * h, (subs[k][g] @ y)[:n])[1] for g, c in enumerate((_C1, _C2))]
+            trN += 0.5 * h * (np.trace(As[0]) + np.trace(As[1]))
+            PhiN = scipy.linalg.expm(_magnus(As[0], As[1], h, h)) @ PhiN
+            y = subs[k][2] @ y
+    return Phi, qp, z0, trL, PhiN, trN, len(steps) - 1
+
+
+def _rk4_pair(sys: RotorTower, psi0, n_steps, linearized):
+    """Classical RK4 of the augmented linear system and of the linearized one about its periodic orbit (the orbit
+    integrated alongside by the same RK4 on the linear system); the traces by Simpson's rule on the stages."""
+    n = sys.n_states
+    h = 2.0 * math.pi / n_steps
+    M = np.eye(n + 1)
+    trL = 0.0
+    cache = {}
+
+    def aug(p):
+        if p not in cache:
+            cache[p] = _linear_aug(sys, p)
+        return cache[p]
+
+    for k in range(n_steps):
+        p = psi0 + k * h
+        A0, Am, A1 = aug(p), aug(p + 0.5 * h), aug(p + h)
+        k1 = A0 @ M
+        k2 = Am @ (M + 0.5 * h * k1)
+        k3 = Am @ (M + 0.5 * h * k2)
+        k4 = A1 @ (M + h * k3)
+        M = M + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        trL += h / 6.0 * (np.trace(A0) + 4 * np.trace(Am) + np.trace(A1))
+    Phi, qp = M[:n, :n].copy(), M[:n, n].copy()
+    z0 = _eq29(Phi, qp)
+    PhiN, trN = None, math.nan
+    if linearized:
+        y = np.append(z0, 1.0)
+        P = np.eye(n)
+        trN = 0.0
+        for k in range(n_steps):
+            p = psi0 + k * h
+            A0, Am, A1 = aug(p), aug(p + 0.5 * h), aug(p + h)
+            y1 = y + 0.5 * h * (A0 @ y)
+            y2 = y + 0.5 * h * (Am @ y1)
+            y3 = y + h * (Am @ y2)
+            yn = y + h / 6.0 * (A0 @ y + 2 * Am @ y1 + 2 * Am @ y2 + A1 @ y3)
+            f0, f1 = A0 @ y, A1 @ yn
+            ym = 0.5 * (y + yn) + h / 8.0 * (f0 - f1)  # the orbit at the midpoint: cubic Hermite, O(h^4)
+            J0 = sys.jacobian(p, y[:n])[1]
+            Jm = sys.jacobian(p + 0.5 * h, ym[:n])[1]
+            J1 = sys.jacobian(p + h, yn[:n])[1]
+            k1 = J0 @ P
+            k2 = Jm @ (P + 0.5 * h * k1)
+            k3 = Jm @ (P + 0.5 * h * k2)
+            k4 = J1 @ (P + h * k3)
+            P = P + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            trN += h / 6.0 * (np.trace(J0) + 4 * np.trace(Jm) + np.trace(J1))
+            y = yn
+        PhiN = P
+    return Phi, qp, z0, trL, PhiN, trN, n_steps
+
+
+def _eq29(Phi, qp, min_distance: float = 1e-6):
+    lam = np.linalg.eigvals(Phi)
+    dmin = float(np.min(np.abs(1.0 - lam)))
+    if dmin < min_distance:
+        raise NumericalError(f"rotor: multipliers: a Floquet multiplier of the linear rotor-tower system is within "
+                             f"{dmin:.2e} of 1 (per-rev crossing): Eq. 27 has no unique periodic solution")
+    return np.linalg.solve(np.eye(Phi.shape[0]) - Phi, qp)
+
+
+# ----------------------------------------------------------------------------------------------------- results
+
+@dataclass(frozen=True)
+class RotorStability:
+    """Floquet stability of the rotor on its tower at one operating point: ``linear`` / ``linearized`` FloquetResult
+    of Phi_L / Phi_N (exponents in units of Omega; labels by participation, ``RotorTower.groups``; eigenvectors in
+    the labelling coordinates ``RotorTower.label_transform``), z0 the periodic solution at psi0 (Eq. 29),
+    periodic_residual |(I - Phi_L) z0 - z_p| / |z_p|, step_error the largest change of zeta with twice the steps
+    (when measured)."""
+
+    system: RotorTower
+    z0: np.ndarray
+    periodic_residual: float
+    linear: FloquetResult
+    linearized: FloquetResult | None
+    n_steps: int
+    step_error: float | None
+    psi0: float = 0.0
+    method: str = "magnus"
+    notes: tuple[str, ...] = ()
+
+    @property
+    def inputs(self) -> Inputs:
+        return self.system.inputs
+
+    def _res(self, kind):
+        return self.linear if kind == "linear" else self.linearized
+
+    def zeta(self, label: str, kind: str = "linear") -> float:
+        """The largest real part among the exponents labelled ``label`` (e.g. "sym lag 1", "tower fa")."""
+        res = self._res(kind)
+        z = [zz for zz, lab in zip(res.zeta, res.labels) if lab == label]
+        if not z:
+            raise KeyError(label)
+        return float(max(z))
+
+    def frequency(self, label: str, kind: str = "linear") -> float:
+        """|omega| (per rev) of the least damped exponent labelled ``label``."""
+        res = self._res(kind)
+        idx = [j for j, lab in enumerate(res.labels) if lab == label]
+        if not idx:
+            raise KeyError(label)
+        j = max(idx, key=lambda j: res.zeta[j])
+        return float(abs(res.omega[j]))
+
+    def least_stable(self, kind: str = "linear") -> str:
+        res = self._res(kind)
+        return res.labels[int(np.argmax(res.zeta))]
+
+    def labels(self) -> list[str]:
+        """The labels present, in the groups' order."""
+        present = set(self.linear.labels)
+        return [g for g in self.system.groups()[0] if g in present]
+
+    def summary(self) -> dict:
+        """Plain numbers, the keys of the isolated blade's (``StabilityResult.summary``) and the frequencies (per
+        rev and Hz), the labels, the blade count and the tower."""
+        labels = self.labels()
+        Om = self.system.Omega
+        out = {"theta_GS_deg": math.degrees(self.inputs.theta_GS), "V0": self.inputs.V0,
+               "n_blades": self.system.n_blades, "tower": self.system.tower.to_dict(), "labels": labels,
+               "zeta_linear": {lab: self.zeta(lab) for lab in labels},
+               "frequency_linear_per_rev": {lab: self.frequency(lab) for lab in labels},
+               "frequency_linear_hz": {lab: self.frequency(lab) * Om / (2 * math.pi) for lab in labels},
+               "min_distance_to_one": float(self.linear.min_distance_to_one),
+               "periodic_residual": self.periodic_residual, "n_steps": self.n_steps, "method": self.method,
+               "liouville_error_linear": self.linear.liouville_error, "notes": list(self.notes)}
+        if self.linearized is not None:
+            nl_labels = [lab for lab in labels if lab in set(self.linearized.labels)]
+            out["zeta_linearized"] = {lab: self.zeta(lab, "linearized") for lab in nl_labels}
+            out["frequency_linearized_per_rev"] = {lab: self.frequency(lab, "linearized") for lab in nl_labels}
+            out["frequency_linearized_hz"] = {lab: self.frequency(lab, "linearized") * Om / (2 * math.pi)
+                                              for lab in nl_labels}
+            out["liouville_error_linearized"] = self.linearized.liouville_error
+        if self.step_error is not None:
+            out["step_error"] = self.step_error
+        return out
+
+
+def rotor_stability(system: RotorTower, *, linearized: bool = True, n_steps: int | None = None,
+                    check_steps: bool = False, method: str = "magnus", psi0: float = 0.0) -> RotorStability:
+    """Linear and linearized Floquet stability of the rotor on its tower (see the module docstring).
+
+    method: "magnus" (n_steps default ``MAGNUS_STEPS`` a revolution, three times finer in the shadow sectors) or
+    "rk4" (n_steps default 1440). psi0: the start azimuth of blade 1 (the exponents do not depend on it).
+    check_steps: repeat with twice the steps and report the largest change of zeta as ``step_error``.
+    """
+    if method not in ("magnus", "rk4"):
+        raise InputError("rotor_stability", "method", f"must be 'magnus' or 'rk4', got {method!r}")
+    if n_steps is None:
+        n_steps = MAGNUS_STEPS if method == "magnus" else 1440
+    pair = _magnus_pair if method == "magnus" else _rk4_pair
+    Phi, qp, z0, trL, PhiN, trN, steps = pair(system, float(psi0), int(n_steps), linearized)
+    resid = float(np.max(np.abs((np.eye(len(z0)) - Phi) @ z0 - qp)) / max(np.max(np.abs(qp)), 1e-300))
+    lin = system.floquet(Phi, trL)
+    notes = []
+    if np.max(lin.zeta) > 0:
+        msg = (f"the linear rotor-tower system is unstable (zeta = {np.max(lin.zeta):.4g} in "
+               f"{lin.labels[int(np.argmax(lin.zeta))]}): its periodic solution exists but has no practical meaning")
+        notes.append(msg)
+        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    nl = system.floquet(PhiN, trN) if linearized else None
+    step_error = None
+    if check_steps:
+        fine = rotor_stability(system, linearized=linearized, n_steps=2 * n_steps, method=method, psi0=psi0)
+        step_error = float(np.max(np.abs(np.sort(fine.linear.zeta) - np.sort(lin.zeta))))
+        if nl is not None:
+            step_error = max(step_error, float(np.max(np.abs(np.sort(fine.linearized.zeta) - np.sort(nl.zeta)))))
+    return RotorStability(system=system, z0=z0, periodic_residual=resid, linear=lin, linearized=nl,
+                          n_steps=steps, step_error=step_error, psi0=float(psi0), method=method, notes=tuple(notes))
+
+
+def dof_of(label: str) -> str:
+    """The blade DOF of a blade label ("sym lag 1" -> "lag"), or "tower"."""
+    for d in DOF_NAMES:
+        if f" {d} " in f" {label} ":
+            return d
+    return "tower"
+
+
+# ------------------------------------------------------------------------------------------------- scenarios
+
+def rotor_of_scenario(scenario, model: BladeModel | None = None) -> RotorTower:
+    """The rotor on its tower of a scenario with a ``[tower]`` table: its blades (``[rotor] blades``) at its
+    operating point (``blade_sim.operating.operating_point``: the induced velocity of momentum theory for all the
+    blades)."""
+    from .model import build_model
+    from .operating import operating_point
+
+    if scenario.tower is None:
+        raise InputError(scenario.source, "tower", "missing: the rotor-tower model needs a [tower] table")
+    if model is None:
+        model = build_model(scenario.blade, scenario.options, scenario.turbine)
+    inputs, _ = operating_point(scenario, model)
+    return RotorTower(model=model, inputs=inputs, tower=scenario.tower, n_blades=scenario.n_blades)
+
+
+def report_lines(name: str, st: RotorStability) -> list[str]:
+    """The text report of ``blade-sim stability`` for the rotor on its tower."""
+    s = st.system
+    inp = st.inputs
+    out = st.summary()
+    lines = [f"{name}: {s.n_blades} blades on the tower (fore-aft {s.tower.f_fa:g} Hz, {s.tower.m_fa:g} kg, zeta "
+             f"{s.tower.zeta_fa:g}; side-side {s.tower.f_ss:g} Hz, {s.tower.m_ss:g} kg, zeta {s.tower.zeta_ss:g}), "
+             f"V0 = {inp.V0:.3f} m/s, theta_GS = {math.degrees(inp.theta_GS):.4f} deg",
+             f"{'mode':18s} {'zeta linear':>12s} {'zeta linearized':>16s} {'freq /rev':>10s} {'Hz':>8s}   (zeta "
+             f"in units of Omega; {st.n_steps} Magnus steps/rev"
+             + (f", change with twice the steps {st.step_error:.1e}" if st.step_error is not None else "")
+             + f"; min |1 - Lambda| {st.linear.min_distance_to_one:.3g})"]
+    for lab in out["labels"]:
+        zn = out.get("zeta_linearized", {}).get(lab, float("nan"))
+        lines.append(f"{lab:18s} {out['zeta_linear'][lab]:12.6f} {zn:16.6f} "
+                     f"{out['frequency_linear_per_rev'][lab]:10.4f} {out['frequency_linear_hz'][lab]:8.4f}")
+    lines.append(f"least stable: {st.least_stable('linear')} (linear)"
+                 + (f", {st.least_stable('linearized')} (linearized)" if st.linearized is not None else ""))
+    lines += [f"note: {n}" for n in st.notes]
+    return lines
