@@ -31,10 +31,18 @@ central difference; those in a exactly (affine).
 The linear system (the paper's Eq. 25 for the rotor on its tower) is the first-order part about z = 0 of the
 coupled system of the blade's linear model (nl = 0): z' = G0(psi) + A0(psi) z with G0 = z'(psi, 0) and A0 the
 Jacobian at z = 0 (it keeps, as the blade keeps gravity's, the periodic stiffness of the hub acceleration's axial
-part at z = 0). Its periodic solution is Eq. 29 on the coupled fundamental matrix, z0 = (I - Phi)^-1 z_p; the
+part at z = 0: there the tower top, undeflected, accelerates at a0 = (diag(m) - D)^-1 F0 under the blades' forces at
+rest, an axial load on the blades that the orbit, with the tower deflected, has not). Its periodic solution is
+Eq. 29 on the coupled fundamental matrix, z0 = (I - Phi)^-1 z_p; the
 linearized system (Eqs. 30-34) is the Jacobian of the nonlinear coupled system (nl = 1) along that orbit. Both
 monodromies come from fourth-order Magnus steps (``method="magnus"``, as ``blade_sim.periodic.floquet_pair``) or
 from classical RK4 (``method="rk4"``, the independent reference).
+
+Labels by participation (``blade_sim.floquet.floquet`` with groups): for two blades in the coordinates of the
+symmetric and antisymmetric motions (q_1 +- q_2) / sqrt 2 ("sym flap 1", "antisym lag 1", ...: the two-bladed
+counterpart of collective and cyclic; in axisymmetric inflow the first couple with the fore-aft mode only, the
+second with side-side only), for other blade counts per blade ("blade 2 lag 1"); "tower fa", "tower ss". The
+frequency hints: the blade's rotating frequencies, the tower's with the rotor's mass added.
 """
 
 from __future__ import annotations

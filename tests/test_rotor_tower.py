@@ -246,18 +246,24 @@ def test_liouville_and_the_azimuth_origin(rated):
 
 
 @pytest.mark.slow
-def test_rk4_reference_liouville_and_agreement_with_magnus(rated):
-    """The classical RK4 fundamental matrices (1440 steps): Liouville to 1e-8 (here it measures the step error), and
-    the same exponents as the Magnus steps."""
+def test_rk4_reference_agrees_with_magnus(rated):
+    """The classical RK4 fundamental matrices (1440 steps), the independent reference: the same exponents and
+    periodic solution as the Magnus steps to RK4's step error, which Liouville's identity measures for RK4 (1e-3,
+    as the isolated blade's test: RK4's error on the 29.6/rev torsion; Magnus satisfies it to rounding)."""
     _, model, inputs = rated
     system = RotorTower(model, inputs, Tower(), 2)
     rk = _quiet(rotor_stability, system, method="rk4", n_steps=1440)
     mg = _quiet(rotor_stability, system, n_steps=96)
     for kind in ("linear", "linearized"):
         r, m = getattr(rk, kind), getattr(mg, kind)
-        assert r.liouville_error < 1e-8, (kind, r.liouville_error)
-        assert _match(r.multipliers, m.multipliers) < 1e-6
-    np.testing.assert_allclose(rk.z0, mg.z0, rtol=0, atol=1e-6 * np.max(np.abs(mg.z0)))
+        print(kind, "rk4 liouville", r.liouville_error, "magnus", m.liouville_error,
+              "multipliers", _match(r.multipliers, m.multipliers), "zeta", np.max(np.abs(r.zeta - m.zeta)))
+        assert r.liouville_error < 1e-3 and m.liouville_error < 1e-8, kind
+        assert r.labels == m.labels
+        assert _match(r.multipliers, m.multipliers) < 1e-3
+        np.testing.assert_allclose(r.zeta, m.zeta, rtol=0, atol=1e-4)
+    print("z0", np.max(np.abs(rk.z0 - mg.z0)) / np.max(np.abs(mg.z0)))
+    np.testing.assert_allclose(rk.z0, mg.z0, rtol=0, atol=1e-3 * np.max(np.abs(mg.z0)))
 
 
 def test_cli_stability_json_of_the_rotor_on_its_tower(cli):
