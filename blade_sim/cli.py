@@ -460,7 +460,14 @@ def _one_line_warning(message, category, filename, lineno, line=None) -> str:
 def main(argv: list[str] | None = None) -> int:
     import warnings
 
-    warnings.formatwarning = _one_line_warning  # a warning is one line, without the Python source line
+    old, warnings.formatwarning = warnings.formatwarning, _one_line_warning  # one line, no Python source line
+    try:
+        return _main(argv)
+    finally:
+        warnings.formatwarning = old
+
+
+def _main(argv) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
