@@ -130,6 +130,8 @@ def _simulate(args) -> int:
           f"(moment-curvature {res.cyclic('mc_M_in', Om) / s:.5f})")
     print(f"aerodynamic power (one blade) {res['aero_power'][last].mean() / 1e3:.2f} kW")
     print(_lift_range(sc).sentence())
+    for line in _tower_note(sc):
+        print(line)
     if args.plot:
         from .plotting import plot_response
 
@@ -299,6 +301,13 @@ def _run(args, path) -> int:
     return _exit_code(res)
 
 
+def _tower_note(sc) -> list[str]:
+    if sc.tower is None:
+        return []
+    return ["note: the scenario's [tower] is analysed by blade-sim stability (the rotor on its tower as one Floquet "
+            "system); this run integrates one blade on a rigid hub"]
+
+
 def _run_summary(sc, res, lift) -> list[str]:
     T = 2 * math.pi / sc.turbine.Omega
     Om = sc.turbine.Omega
@@ -310,7 +319,8 @@ def _run_summary(sc, res, lift) -> list[str]:
             f"tip lag mean {res['tip_lag'][last].mean():+.4f} m cyclic {res.cyclic('tip_lag', Om):.4f} m",
             f"cyclic root moments / (M_b Omega^2 l^2): out-of-plane {res.cyclic('root_M_out', Om) / s:.5f}, "
             f"in-plane {res.cyclic('root_M_in', Om) / s:.5f} (force summation)",
-            f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW", lift.sentence()]
+            f"aerodynamic power of the blade {res['aero_power'][last].mean() / 1e3:.2f} kW", lift.sentence(),
+            *_tower_note(sc)]
 
 
 
