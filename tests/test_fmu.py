@@ -354,6 +354,7 @@ def test_cli_fmu_build_writes_a_valid_fmu_and_its_crosscheck_files(tmp_path):
     """The ``fmu build`` command in a fresh process (it builds the FMU there, validates it and writes the FMI
     Cross-Check files beside it)."""
     out = tmp_path / "out" / "BladeSim.fmu"
+    out.parent.mkdir()  # the command writes into an existing folder
     r = subprocess.run([sys.executable, "-m", "blade_sim", "fmu", "build", "-o", str(out)], capture_output=True,
                        text=True, timeout=900)
     assert r.returncode == 0, r.stderr
