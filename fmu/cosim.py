@@ -264,12 +264,12 @@ def cosimulate(ssp, stop_time: float, step: float, *, scheme: str = "jacobi", lo
             if show:
                 sys.stderr.write("\n")
         finally:
-            for u in units.values():
-                try:
-                    u.fmu.terminate()
-                    u.fmu.freeInstance()
-                except Exception:  # noqa: BLE001 - an FMU that failed already logged why
-                    pass
+            for u in units.values():  # terminate may fail (after a failed step); free the instance all the same
+                for call in (u.fmu.terminate, u.fmu.freeInstance):
+                    try:
+                        call()
+                    except Exception:  # noqa: BLE001 - an FMU that failed already logged why
+                        pass
     return CosimResult(t=start_time + step * np.arange(n + 1), signals={k: rec[:, i] for i, k in enumerate(rec_names)})
 
 
