@@ -315,3 +315,17 @@ def test_cli_bad_tower(cli, tmp_path):
     rc, _, err = cli("stability", p, "--json")
     assert rc == 2 and f"{p}: tower.m_fa: must be > 0" in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_the_tower_parameters_are_the_tower_fmus():
+    """blade_sim.tower and the Tower FMU's model description: the same parameter names, in order, and start values."""
+    import xml.etree.ElementTree as ET
+    from dataclasses import asdict
+
+    from blade_sim.tower import TOWER_KEYS, Tower
+
+    root = ET.parse(Path(__file__).resolve().parents[1] / "fmu" / "external" / "Tower" / "modelDescription.xml")
+    params = [(v.get("name"), float(v.find("Real").get("start"))) for v in root.iter("ScalarVariable")
+              if v.get("causality") == "parameter"]
+    assert tuple(n for n, _ in params) == TOWER_KEYS
+    assert dict(params) == asdict(Tower())
