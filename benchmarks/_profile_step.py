@@ -53,15 +53,36 @@ def loop_rhs(n, q, u, kd, nl):
     return s
 
 
-@numba.njit
+_RHS_MI = _rhs_into is not None and "Mi" in _rhs_into.py_func.__code__.co_varnames[:8]  # rhs_into(.., F, Mi, out)
+_NO_NRT = numba.njit(_nrt=False)  # as the integrator's stage loop is compiled where rhs_into takes Mi
+
+
 def loop_rhs_into(n, q, u, kd, nl):
-    """rhs_into with its work space, as the integrator calls it (no allocation)."""
-    s = 0.0
+    """rhs_into with its work space, as the integrator calls it (no allocation; no reference counting where the
+    integrator's loop has none)."""
     F = np.empty((q.shape[0] // 2, 2))
     out = np.empty(q.shape[0])
+    if _RHS_MI:
+        return _loop_rhs_into_mi(n, q, u, kd, nl, F, K.inverse_mass(u, kd), out)
+    return _loop_rhs_into(n, q, u, kd, nl, F, out)
+
+
+@numba.njit
+def _loop_rhs_into(n, q, u, kd, nl, F, out):
+    s = 0.0
     for i in range(n):
         q[0] += 1e-15
         _rhs_into(0.1 + 1e-9 * i, q, u, nl, kd, F, out)
+        s += out[-1]
+    return s
+
+
+@_NO_NRT
+def _loop_rhs_into_mi(n, q, u, kd, nl, F, Mi, out):
+    s = 0.0
+    for i in range(n):
+        q[0] += 1e-15
+        _rhs_into(0.1 + 1e-9 * i, q, u, nl, kd, F, Mi, out)
         s += out[-1]
     return s
 

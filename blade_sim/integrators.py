@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from .model.jit import kernel
-from .model.kernel import rhs, rhs_into, rhs_jac, stiff_part
+from .model.kernel import inverse_mass, rhs, rhs_into, rhs_jac, stiff_part
 from .model.outputs import outputs
 from .model.signals import Input
 
@@ -115,60 +115,76 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
     (F1..F3 in ``_exponentials``; a, b at psi + h/2, c at psi + h): exact for the structural oscillators (no
     numerical damping of the 29.6/rev torsion), fourth order in the rest (aerodynamics, periodic gravity tension,
     the quadratic terms, the forcing), and a fixed point of q' stays one. Classical RK4 when expo is empty."""
-    Om = kd.Omega
-    dt = h / Om
-    rows = 0
-    status = -1
-    uk = u.copy()
     etd = expo.shape[0] > 0
     if etd:
         _exponentials(u, h, kd, expo, key)
-        L0, E, P, E2, F1, F2, F3 = expo[0], expo[1], expo[2], expo[3], expo[4], expo[5], expo[6]
-    else:
-        L0 = E = P = E2 = F1 = F2 = F3 = np.zeros((1, 1))
     ns = q.shape[0]
     q = q.copy()
-    qs = np.empty(ns)  # work vectors: no allocation in the loop
-    w = np.empty(ns)
-    Eq = np.empty(ns)
-    a = np.empty(ns)
-    sa = np.empty(ns)  # the ETD stage a
+    uk = u.copy()
+    Mi = inverse_mass(u, kd)
+    work = np.empty((6, ns))  # the stage loop's vectors
     G = np.empty((4, ns))  # the stages' slopes
-    f = np.empty(ns)
     Fw = np.empty((ns // 2, 2))  # the right-hand side's work space
+    rows = 0
+    status = -1
+    i = 0
+    while i < n:  # the steps up to each output in one call of the stage loop
+        m = n - i if n_out <= 0 else min(n - i, n_out - i % n_out)
+        psi, t, status = _steps(psi, t, q, h, m, uk, nl, kd, expo, Mi, work, G, Fw)
+        i += m
+        if status >= 0:
+            break
+        if n_out > 0 and i % n_out == 0 and rows < out.shape[0]:
+            _output_row(psi, q, uk, nl, kd, out[rows])
+            rows += 1
+    return psi, t, q, rows, status
+
+
+@kernel(inline=False, nrt=False)
+def _steps(psi, t, q, h, n, uk, nl, kd, expo, Mi, work, G, Fw):
+    """n steps of ``integrate`` of q in place with the inputs uk (their time set at each stage), Mi =
+    ``inverse_mass``, expo = [L0, E, P, E2, F1, F2, F3] (``_exponentials``) and the work space work (6, ns), G
+    (4, ns), Fw. Returns (psi, t, status). Compiled without numba's runtime: no reference counts, no allocation."""
+    dt = h / kd.Omega
+    etd = expo.shape[0] > 0
+    qs, w, Eq, a, sa, f = work[0], work[1], work[2], work[3], work[4], work[5]
+    ns = q.shape[0]
     h3 = ns // 2  # the remainder g has a zero upper half: q' = [x', ..] and L0 = [[0, I], ..] exactly
-    for i in range(n):
+    status = -1
+    for _ in range(n):
         # the four stages through one call of the right-hand side (compiled: one inlined copy of it, a quarter of
         # the compilation time)
         for s in range(4):
             c = 0.0 if s == 0 else (1.0 if s == 3 else 0.5)
             if s == 0:
-                qs[:] = q
+                for j in range(ns):
+                    qs[j] = q[j]
                 if etd:
-                    _mv(E, q, Eq, 0, 0)
+                    _mv(expo[1], q, Eq, 0, 0)
             elif etd:
                 if s == 3:  # c = E a + P (2 g(b) - g(q))
                     for j in range(h3, ns):
                         w[j] = 2.0 * G[2, j] - G[0, j]
-                    _mv(P, w, a, 0, h3)
-                    _mv(E, sa, w, 0, 0)
+                    _mv(expo[2], w, a, 0, h3)
+                    _mv(expo[1], sa, w, 0, 0)
                     for j in range(ns):
                         qs[j] = w[j] + a[j]
                 else:  # a = E q + P g(q), b = E q + P g(a)
                     for j in range(h3, ns):
                         w[j] = G[s - 1, j]
-                    _mv(P, w, a, 0, h3)
+                    _mv(expo[2], w, a, 0, h3)
                     for j in range(ns):
                         qs[j] = Eq[j] + a[j]
                     if s == 1:
-                        sa[:] = qs
+                        for j in range(ns):
+                            sa[j] = qs[j]
             else:
                 for j in range(ns):
                     qs[j] = q[j] + (c * h) * G[s - 1, j]
             uk[Input.t] = t + c * dt
-            rhs_into(psi + c * h, qs, uk, nl, kd, Fw, f)
+            rhs_into(psi + c * h, qs, uk, nl, kd, Fw, Mi, f)
             if etd:  # the remainder g = q' - L0 q
-                _mv(L0, qs, w, h3, 0)
+                _mv(expo[0], qs, w, h3, 0)
                 for j in range(h3):
                     G[s, j] = 0.0
                 for j in range(h3, ns):
@@ -177,20 +193,20 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
                 for j in range(ns):
                     G[s, j] = f[j]
         if etd:  # q+ = exp(L0 h) q + F1 g(q) + F2 (g(a) + g(b)) + F3 g(c)
-            _mv(E2, q, a, 0, 0)
+            _mv(expo[3], q, a, 0, 0)
             for j in range(h3, ns):
                 qs[j] = G[0, j]
-            _mv(F1, qs, w, 0, h3)
+            _mv(expo[4], qs, w, 0, h3)
             for j in range(ns):
                 a[j] += w[j]
             for j in range(h3, ns):
                 qs[j] = G[1, j] + G[2, j]
-            _mv(F2, qs, w, 0, h3)
+            _mv(expo[5], qs, w, 0, h3)
             for j in range(ns):
                 a[j] += w[j]
             for j in range(h3, ns):
                 qs[j] = G[3, j]
-            _mv(F3, qs, w, 0, h3)
+            _mv(expo[6], qs, w, 0, h3)
             for j in range(ns):
                 q[j] = a[j] + w[j]
         else:  # q+ = q + h/6 (k1 + 2 k2 + 2 k3 + k4), summed in that order
@@ -206,16 +222,18 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
         if bad >= 0:
             status = bad
             break
-        if n_out > 0 and (i + 1) % n_out == 0 and rows < out.shape[0]:
-            qd = rhs(psi, q, uk, nl, kd)
-            o = outputs(psi, q, qd, uk, nl, kd)
-            no = o.shape[0]
-            out[rows, :no] = o
-            if out.shape[1] >= no + 1 + q.shape[0]:  # wide rows also hold the azimuth and the state
-                out[rows, no] = psi
-                out[rows, no + 1:no + 1 + q.shape[0]] = q
-            rows += 1
-    return psi, t, q, rows, status
+    return psi, t, status
+
+
+@kernel(inline=False)
+def _output_row(psi, q, u, nl, kd, row):
+    """The outputs at (psi, q) into row; wide rows also hold the azimuth and the state."""
+    o = outputs(psi, q, rhs(psi, q, u, nl, kd), u, nl, kd)
+    no = o.shape[0]
+    row[:no] = o
+    if row.shape[0] >= no + 1 + q.shape[0]:
+        row[no] = psi
+        row[no + 1:no + 1 + q.shape[0]] = q
 
 
 @kernel

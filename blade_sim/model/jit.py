@@ -26,13 +26,16 @@ __all__ = ["kernel", "plain", "entry_point", "span", "total", "BACKEND"]
 BACKEND = "numba" if numba is not None else "python"
 
 
-def kernel(f=None, *, inline: bool = True, python=None):
+def kernel(f=None, *, inline: bool = True, nrt: bool = True, python=None):
     """Compile f with numba (cached; inlined into compiled callers unless ``inline`` is False, for large helpers
-    called from several places), or return it unchanged without numba. ``python``: what stands for f in plain
-    Python when that is not f itself (``span``, ``total``). Use as ``@kernel`` or ``@kernel(inline=False)``."""
+    called from several places), or return it unchanged without numba. ``nrt`` False compiles a call (not inlined)
+    without numba's runtime: no reference counting of the arrays it touches, and an allocation in it is a compile
+    error (the integrators' inner loop). ``python``: what stands for f in plain Python when that is not f itself
+    (``span``, ``total``). Use as ``@kernel`` or ``@kernel(inline=False)``."""
     if f is None:
-        return lambda g: kernel(g, inline=inline, python=python)
-    d = f if numba is None else numba.njit(cache=True, inline="always" if inline else "never")(f)
+        return lambda g: kernel(g, inline=inline, nrt=nrt, python=python)
+    opts = {} if nrt else {"_nrt": False}  # numba's (private) switch of its runtime
+    d = f if numba is None else numba.njit(cache=True, inline="always" if inline and nrt else "never", **opts)(f)
     if not isinstance(d, CPUDispatcher):  # no numba, or NUMBA_DISABLE_JIT
         return f if python is None else python
     if python is not None:

@@ -73,8 +73,8 @@ from .jit import kernel, span, total
 from .kinematics import elastic_velocity, field_acceleration, pitch_rate, section_motion
 from .signals import Input
 
-__all__ = ["rhs", "rhs_into", "rhs_jac", "stiff_part", "aero_forces", "aero_forces_into", "aero_jacobian",
-           "section_aero", "section_loads_setup", "apparent_mass", "mass_matrix"]
+__all__ = ["rhs", "rhs_into", "inverse_mass", "rhs_jac", "stiff_part", "aero_forces", "aero_forces_into",
+           "aero_jacobian", "section_aero", "section_loads_setup", "apparent_mass", "mass_matrix"]
 
 
 @kernel
@@ -319,6 +319,15 @@ def _mass_inverse(u, kd):
 
 
 @kernel
+def inverse_mass(u, kd):
+    """The inverse mass matrix that ``rhs_into`` takes: the pitch-rate model's M^-1 (3N, 3N) at the inputs u (it
+    depends on theta_GS only), an empty one for the paper model (its diagonal is kd.Minv)."""
+    if kd.pitch_rate:
+        return _mass_inverse(u, kd)
+    return np.empty((0, 0))
+
+
+@kernel
 def _rate(q, F, Minv, out):
     """q' = [x', M^-1 F] into out, of the state q = [x, x'] and the generalized forces F[:, 0] (M diagonal: Minv its
     inverse)."""
@@ -345,14 +354,14 @@ def rhs(psi, q, u, nl, kd):
     """q' = F(x, x', psi) for the state q and the input vector u (``Input``); ``nl`` = 1.0 keeps the quadratic
     terms, 0.0 drops them (the linear system)."""
     out = np.empty(q.shape[0])
-    rhs_into(psi, q, u, nl, kd, np.empty((q.shape[0] // 2, 2)), out)
+    rhs_into(psi, q, u, nl, kd, np.empty((q.shape[0] // 2, 2)), inverse_mass(u, kd), out)
     return out
 
 
 @kernel
-def rhs_into(psi, q, u, nl, kd, F, out):
-    """``rhs`` into out, with F (3N, 2) as work space (the structural and the aerodynamic forces): no allocation
-    (the integrators' inner loop), but for the pitch-rate model's mass matrix."""
+def rhs_into(psi, q, u, nl, kd, F, Mi, out):
+    """``rhs`` into out, with F (3N, 2) as work space (the structural and the aerodynamic forces) and Mi =
+    ``inverse_mass`` at u: no allocation (the integrators' inner loop)."""
     c2t, s2t = _pitch(u)
     ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
     structural_forces(q, c2t, s2t, ax, ay, az, nl, kd, F)
@@ -363,7 +372,7 @@ def rhs_into(psi, q, u, nl, kd, F, out):
         for i in range(F.shape[0]):
             F[i, 0] += F[i, 1]
     if kd.pitch_rate:
-        _rate_full(q, F, _mass_inverse(u, kd), out)
+        _rate_full(q, F, Mi, out)
     else:
         _rate(q, F, kd.Minv, out)
 
