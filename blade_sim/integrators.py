@@ -22,13 +22,14 @@ import numpy as np
 
 from .model.jit import kernel
 from .model.kernel import inverse_mass, rhs, rhs_into, rhs_jac, stiff_part
-from .model.outputs import outputs
-from .model.signals import Input
+from .model.outputs import outputs, outputs_into
+from .model.signals import OUTPUTS, Input
 
 __all__ = ["DIVERGENCE_LIMIT", "METHODS", "workspace", "integrate", "step_outputs", "outputs_at", "rk4_fundamental",
            "mesh", "expm", "magnus_linear", "magnus_linearized", "GAUSS_NODES"]
 
 DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
+_N_OUT = len(OUTPUTS)  # the outputs' part of a row of ``integrate``
 
 
 METHODS = ("etd", "rk4")  # the time integrators: the default, and the classical reference
@@ -135,7 +136,7 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
         if status >= 0:
             break
         if n_out > 0 and i % n_out == 0 and rows < out.shape[0]:
-            _output_row(psi, q, uk, nl, kd, out[rows])
+            _output_row(psi, q, uk, nl, kd, out[rows], Fw, Mi, work[0])
             rows += 1
     return psi, t, q, rows, status
 
@@ -225,15 +226,17 @@ def _steps(psi, t, q, h, n, uk, nl, kd, expo, Mi, work, G, Fw):
     return psi, t, status
 
 
-@kernel(inline=False)
-def _output_row(psi, q, u, nl, kd, row):
-    """The outputs at (psi, q) into row; wide rows also hold the azimuth and the state."""
-    o = outputs(psi, q, rhs(psi, q, u, nl, kd), u, nl, kd)
-    no = o.shape[0]
-    row[:no] = o
+@kernel(inline=False, nrt=False)
+def _output_row(psi, q, u, nl, kd, row, Fw, Mi, qd):
+    """The outputs at (psi, q) into row (``outputs_into``; Fw, Mi as ``rhs_into`` takes them, qd (ns,) work space);
+    wide rows also hold the azimuth and the state."""
+    rhs_into(psi, q, u, nl, kd, Fw, Mi, qd)
+    outputs_into(psi, q, qd, u, nl, kd, row)
+    no = _N_OUT
     if row.shape[0] >= no + 1 + q.shape[0]:
         row[no] = psi
-        row[no + 1:no + 1 + q.shape[0]] = q
+        for j in range(q.shape[0]):
+            row[no + 1 + j] = q[j]
 
 
 @kernel

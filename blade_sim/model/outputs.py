@@ -35,13 +35,21 @@ from .signals import OUTPUTS, Input, Output
 
 _N_OUT = len(OUTPUTS)
 
-__all__ = ["outputs"]
+__all__ = ["outputs", "outputs_into"]
 
 
 @kernel
 def outputs(psi, q, qd, u, nl, kd):
     """The output vector (``blade_sim.model.signals.Output``, SI) of state q with q' = qd from the equations and
-    the input vector u; one pass over the spanwise points with scalar sums."""
+    the input vector u."""
+    out = np.empty(_N_OUT)
+    outputs_into(psi, q, qd, u, nl, kd, out)
+    return out
+
+
+@kernel
+def outputs_into(psi, q, qd, u, nl, kd, out):
+    """``outputs`` into out[:len(OUTPUTS)] (no allocation); one pass over the spanwise points with scalar sums."""
     N = kd.n_modes
     l = kd.length
     Om = kd.Omega
@@ -130,7 +138,6 @@ def outputs(psi, q, qd, u, nl, kd):
     MX, MY, MZ = blade_to_ground(Mx, -M_out, M_in, cp, sp, cb, sb)  # the root moment vector of the loads
     rX = kd.hub_offset * cp
     rY = kd.hub_offset * sp
-    out = np.empty(_N_OUT)
     out[Output.tip_flap] = l * _tip(q, 0, N)
     out[Output.tip_lag] = l * _tip(q, N, N)
     out[Output.tip_torsion] = _tip(q, 2 * N, N)
@@ -151,7 +158,6 @@ def outputs(psi, q, qd, u, nl, kd):
     out[Output.hub_MZ] = MZ + rX * FY - rY * FX
     out[Output.azimuth] = psi % (2.0 * math.pi)
     out[Output.aero_power] = Om * power
-    return out
 
 
 @kernel
