@@ -53,8 +53,11 @@ def loop_rhs(n, q, u, kd, nl):
     return s
 
 
-_RHS_MI = _rhs_into is not None and "Mi" in _rhs_into.py_func.__code__.co_varnames[:8]  # rhs_into(.., F, Mi, out)
-_NO_NRT = numba.njit(_nrt=False)  # as the integrator's stage loop is compiled where rhs_into takes Mi
+_RHS_CODE = None if _rhs_into is None else _rhs_into.py_func.__code__
+_RHS_ARGS = () if _RHS_CODE is None else _RHS_CODE.co_varnames[5:_RHS_CODE.co_argcount]
+_RHS_R = _RHS_ARGS == ("F", "Mi", "R", "out")  # rhs_into(.., F, Mi, R, out) with the rigid-blade aerodynamics R
+_AERO_R = _aero_into is not None and _aero_into.py_func.__code__.co_varnames[0] == "q"  # aero_forces_into(q, .., R..)
+_NO_NRT = numba.njit(_nrt=False)  # as the integrator's stage loop is compiled where rhs_into takes R
 
 
 def loop_rhs_into(n, q, u, kd, nl):
@@ -62,8 +65,9 @@ def loop_rhs_into(n, q, u, kd, nl):
     integrator's loop has none)."""
     F = np.empty((q.shape[0] // 2, 2))
     out = np.empty(q.shape[0])
-    if _RHS_MI:
-        return _loop_rhs_into_mi(n, q, u, kd, nl, F, K.inverse_mass(u, kd), out)
+    if _RHS_R:
+        R = np.empty((kd.xa.shape[0], K.RIGID))
+        return _loop_rhs_into_r(n, q, u, kd, nl, F, K.inverse_mass(u, kd), R, out)
     return _loop_rhs_into(n, q, u, kd, nl, F, out)
 
 
@@ -78,24 +82,49 @@ def _loop_rhs_into(n, q, u, kd, nl, F, out):
 
 
 @_NO_NRT
-def _loop_rhs_into_mi(n, q, u, kd, nl, F, Mi, out):
+def _loop_rhs_into_r(n, q, u, kd, nl, F, Mi, R, out):
+    """At a new azimuth every call: the rigid-blade aerodynamics included (the integrator shares it between the
+    two stages of each azimuth)."""
     s = 0.0
     for i in range(n):
         q[0] += 1e-15
-        _rhs_into(0.1 + 1e-9 * i, q, u, nl, kd, F, Mi, out)
+        if kd.aero:
+            K.rigid_aero_into(0.1 + 1e-9 * i, u, kd, R)
+        _rhs_into(0.1 + 1e-9 * i, q, u, nl, kd, F, Mi, R, out)
         s += out[-1]
     return s
 
 
-@numba.njit
 def loop_aero_into(n, q, u, kd, nl):
-    s = 0.0
+    """aero_forces_into as the integrator calls it (with the rigid-blade part, at a new azimuth every call, where
+    the checkout splits it off)."""
     F = np.empty((q.shape[0] // 2, 1))
+    if _AERO_R:
+        return _loop_aero_into_r(n, q, u, kd, nl, F, np.empty((kd.xa.shape[0], K.RIGID)))
+    return _loop_aero_into(n, q, u, kd, nl, F)
+
+
+@numba.njit
+def _loop_aero_into(n, q, u, kd, nl, F):
+    s = 0.0
     for i in range(n):
         q[0] += 1e-15
         for j in range(F.shape[0]):
             F[j, 0] = 0.0
         _aero_into(0.1 + 1e-9 * i, q, u, nl, kd, F, 0)
+        s += F[0, 0]
+    return s
+
+
+@_NO_NRT
+def _loop_aero_into_r(n, q, u, kd, nl, F, R):
+    s = 0.0
+    for i in range(n):
+        q[0] += 1e-15
+        for j in range(F.shape[0]):
+            F[j, 0] = 0.0
+        K.rigid_aero_into(0.1 + 1e-9 * i, u, kd, R)
+        _aero_into(q, nl, kd, R, F, 0)
         s += F[0, 0]
     return s
 

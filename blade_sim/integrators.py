@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from .model.jit import kernel
-from .model.kernel import inverse_mass, rhs, rhs_into, rhs_jac, stiff_part
+from .model.kernel import RIGID, inverse_mass, rhs, rhs_into, rhs_jac, rigid_aero_into, stiff_part
 from .model.outputs import outputs, outputs_into
 from .model.signals import OUTPUTS, Input
 
@@ -126,27 +126,32 @@ def integrate(psi, t, q, h, n, u, nl, kd, n_out, out, expo, key):
     work = np.empty((6, ns))  # the stage loop's vectors
     G = np.empty((4, ns))  # the stages' slopes
     Fw = np.empty((ns // 2, 2))  # the right-hand side's work space
+    Rw = np.empty((2, kd.xa.shape[0], RIGID))  # its rigid-blade aerodynamics at the middle and the end of a step
     rows = 0
     status = -1
     i = 0
     while i < n:  # the steps up to each output in one call of the stage loop
         m = n - i if n_out <= 0 else min(n - i, n_out - i % n_out)
-        psi, t, status = _steps(psi, t, q, h, m, uk, nl, kd, expo, Mi, work, G, Fw)
+        psi, t, status = _steps(psi, t, q, h, m, uk, nl, kd, expo, Mi, work, G, Fw, Rw)
         i += m
         if status >= 0:
             break
         if n_out > 0 and i % n_out == 0 and rows < out.shape[0]:
-            _output_row(psi, q, uk, nl, kd, out[rows], Fw, Mi, work[0])
+            _output_row(psi, q, uk, nl, kd, out[rows], Fw, Mi, Rw[0], work[0])
             rows += 1
     return psi, t, q, rows, status
 
 
 @kernel(inline=False, nrt=False)
-def _steps(psi, t, q, h, n, uk, nl, kd, expo, Mi, work, G, Fw):
+def _steps(psi, t, q, h, n, uk, nl, kd, expo, Mi, work, G, Fw, Rw):
     """n steps of ``integrate`` of q in place with the inputs uk (their time set at each stage), Mi =
     ``inverse_mass``, expo = [L0, E, P, E2, F1, F2, F3] (``_exponentials``) and the work space work (6, ns), G
-    (4, ns), Fw. Returns (psi, t, status). Compiled without numba's runtime: no reference counts, no allocation."""
+    (4, ns), Fw, Rw (2, P, RIGID). Returns (psi, t, status). Compiled without numba's runtime: no reference counts,
+    no allocation."""
     dt = h / kd.Omega
+    uk[Input.t] = t
+    if kd.aero:  # the rigid-blade aerodynamics of a stage's azimuth, shared by the stages at the same one
+        rigid_aero_into(psi, uk, kd, Rw[1])
     etd = expo.shape[0] > 0
     qs, w, Eq, a, sa, f = work[0], work[1], work[2], work[3], work[4], work[5]
     ns = q.shape[0]
@@ -183,7 +188,10 @@ def _steps(psi, t, q, h, n, uk, nl, kd, expo, Mi, work, G, Fw):
                 for j in range(ns):
                     qs[j] = q[j] + (c * h) * G[s - 1, j]
             uk[Input.t] = t + c * dt
-            rhs_into(psi + c * h, qs, uk, nl, kd, Fw, Mi, f)
+            R = Rw[0] if s == 1 or s == 2 else Rw[1]  # psi + h/2, or psi + h (the next step's psi)
+            if kd.aero and (s == 1 or s == 3):
+                rigid_aero_into(psi + c * h, uk, kd, R)
+            rhs_into(psi + c * h, qs, uk, nl, kd, Fw, Mi, R, f)
             if etd:  # the remainder g = q' - L0 q
                 _mv(expo[0], qs, w, h3, 0)
                 for j in range(h3):
@@ -227,10 +235,12 @@ def _steps(psi, t, q, h, n, uk, nl, kd, expo, Mi, work, G, Fw):
 
 
 @kernel(inline=False, nrt=False)
-def _output_row(psi, q, u, nl, kd, row, Fw, Mi, qd):
-    """The outputs at (psi, q) into row (``outputs_into``; Fw, Mi as ``rhs_into`` takes them, qd (ns,) work space);
-    wide rows also hold the azimuth and the state."""
-    rhs_into(psi, q, u, nl, kd, Fw, Mi, qd)
+def _output_row(psi, q, u, nl, kd, row, Fw, Mi, R, qd):
+    """The outputs at (psi, q) into row (``outputs_into``; Fw, Mi, R as ``rhs_into`` takes them, qd (ns,) work
+    space); wide rows also hold the azimuth and the state."""
+    if kd.aero:
+        rigid_aero_into(psi, u, kd, R)
+    rhs_into(psi, q, u, nl, kd, Fw, Mi, R, qd)
     outputs_into(psi, q, qd, u, nl, kd, row)
     no = _N_OUT
     if row.shape[0] >= no + 1 + q.shape[0]:

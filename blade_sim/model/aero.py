@@ -54,7 +54,7 @@ import numpy as np
 
 from .jit import kernel, plain
 
-__all__ = ["strip", "strip_loads", "pitch_rate_loads", "angle_of_attack", "ALPHA_LINEAR"]
+__all__ = ["strip", "strip_rigid", "strip_with", "strip_loads", "pitch_rate_loads", "angle_of_attack", "ALPHA_LINEAR"]
 
 # NACA 230xx sections (Mod-0) stall near 14-16 deg at full-scale Reynolds numbers (Abbott & von Doenhoff,
 # "Theory of Wing Sections", 1959, app. IV); lift is close to linear below about 10 deg. We warn beyond 10 deg.
@@ -67,9 +67,22 @@ def strip(UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl):
     selects their quadratic part: every product P(U) = P0 + P1(dU) + nl P2(dU, dU). kL = rho a b, kD = rho b Cd0;
     the drag factor f2 = sqrt(1 + (U_P0/U_T0)^2) is the rigid blade's. Works on scalars and numpy arrays alike
     (and compiles with numba). Returns p_y, p_z (N/m), q_x (N m/m)."""
+    return strip_with(strip_rigid(UT0, UP0, s_th, c_th), UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
+
+
+@kernel
+def strip_rigid(UT0, UP0, s_th, c_th):
+    """The rigid blade's factors of ``strip``: the drag factor f2 and S0, C0 (U sin, U cos of alpha_e at U0)."""
     f2 = (1.0 + (UP0 / UT0) ** 2) ** 0.5
     S0 = -UT0 * s_th + UP0 * c_th
     C0 = -UT0 * c_th - UP0 * s_th
+    return f2, S0, C0
+
+
+@kernel
+def strip_with(rigid, UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl):
+    """``strip`` with its rigid factors ``strip_rigid`` given (rigid = (f2, S0, C0))."""
+    f2, S0, C0 = rigid
     dS = -dUT * s_th + dUP * c_th
     dC = -dUT * c_th - dUP * s_th
     py = kL * (UP0 * S0 + UP0 * dS + dUP * S0 + nl * dUP * dS + ph * UP0 * C0) \

@@ -67,14 +67,17 @@ import math
 
 import numpy as np
 
-from .aero import pitch_rate_loads, strip
+from .aero import pitch_rate_loads, strip, strip_rigid, strip_with
 from .inflow import air_velocity, wind_at
 from .jit import kernel, span, total
 from .kinematics import elastic_velocity, field_acceleration, pitch_rate, section_motion
 from .signals import Input
 
 __all__ = ["rhs", "rhs_into", "inverse_mass", "rhs_jac", "stiff_part", "aero_forces", "aero_forces_into",
-           "aero_jacobian", "section_aero", "section_loads_setup", "apparent_mass", "mass_matrix"]
+           "rigid_aero_into", "RIGID", "aero_jacobian", "section_aero", "section_rigid", "section_loads_setup",
+           "apparent_mass", "mass_matrix"]
+
+RIGID = 11  # the columns of ``rigid_aero_into``
 
 
 @kernel
@@ -129,15 +132,45 @@ def section_aero(motion, p, kd, setup):
     """The arguments of ``strip`` at aerodynamic point p with the section's ``motion`` there (``section_motion``)
     (A1): U_T0, U_P0, dU_T, dU_P, phi, sin and cos of the total pitch, kL = rho a b, kD = rho Cd0 b, x_A; and the
     radius r and the axial air velocity V_x."""
+    UT0, UP0, s_th, c_th, kL, kD, xA, r, Vx = section_rigid(p, kd, setup)
+    w, dw, wdot, v, dv, vdot, ph = motion
+    dUT, dUP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, setup[5])
+    return UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, r, Vx
+
+
+@kernel
+def section_rigid(p, kd, setup):
+    """The rigid blade's part of ``section_aero`` at aerodynamic point p: U_T0, U_P0, sin and cos of the total
+    pitch, kL, kD, x_A, r, V_x."""
     wind, cp, alpha, sth, cth, sb = setup
     r = kd.ra[p]
     Vx, UT0, UP0 = air_velocity(r, cp, alpha, wind, kd.hub_height, kd.taylor, kd.Omega)
-    w, dw, wdot, v, dv, vdot, ph = motion
-    dUT, dUP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, sb)
     s_th = sth * kd.ctw[p] + cth * kd.stw[p]  # sin(theta_GS + theta0), cos(...)
     c_th = cth * kd.ctw[p] - sth * kd.stw[p]
     ba = kd.ba[p]
-    return UT0, UP0, dUT, dUP, ph, s_th, c_th, (kd.rho * kd.lift_slope) * ba, (kd.rho * kd.Cd0) * ba, kd.xA[p], r, Vx
+    return UT0, UP0, s_th, c_th, (kd.rho * kd.lift_slope) * ba, (kd.rho * kd.Cd0) * ba, kd.xA[p], r, Vx
+
+
+@kernel(inline=False, nrt=False)
+def rigid_aero_into(psi, u, kd, R):
+    """The state-independent part of ``aero_forces`` at azimuth psi and inputs u into R (P, RIGID): at every
+    aerodynamic point U_T0, U_P0, sin and cos of the total pitch, kL, kD, x_A, V_x (``section_rigid``) and f2, S0,
+    C0 (``strip_rigid``). (The integrator's stages share azimuths: two of them a step.)"""
+    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
+    for p in span(kd.xa.shape[0]):
+        UT0, UP0, s_th, c_th, kL, kD, xA, _, Vx = section_rigid(p, kd, setup)
+        f2, S0, C0 = strip_rigid(UT0, UP0, s_th, c_th)
+        R[p, 0] = UT0
+        R[p, 1] = UP0
+        R[p, 2] = s_th
+        R[p, 3] = c_th
+        R[p, 4] = kL
+        R[p, 5] = kD
+        R[p, 6] = xA
+        R[p, 7] = Vx
+        R[p, 8] = f2
+        R[p, 9] = S0
+        R[p, 10] = C0
 
 
 @kernel
@@ -157,20 +190,24 @@ def _project(F, k, py, pz, qx, p, kd):
 def aero_forces(psi, q, u, nl, kd):
     """The generalized aerodynamic forces (3N,) at q: the strip loads (A1-A3) projected on the modes."""
     F = np.zeros((q.shape[0] // 2, 1))
-    aero_forces_into(psi, q, u, nl, kd, F, 0)
+    R = np.empty((kd.xa.shape[0], RIGID))
+    rigid_aero_into(psi, u, kd, R)
+    aero_forces_into(q, nl, kd, R, F, 0)
     return F[:, 0]
 
 
 @kernel
-def aero_forces_into(psi, q, u, nl, kd, F, k):
-    """``aero_forces`` added into F[:, k]."""
-    setup = section_loads_setup(psi, u, kd.precone, kd.shadow_amplitude, kd.shadow_half_width, kd.gust)
+def aero_forces_into(q, nl, kd, R, F, k):
+    """``aero_forces`` added into F[:, k], with R = ``rigid_aero_into`` at the azimuth and inputs."""
+    sb = math.sin(kd.precone)
     for p in span(kd.xa.shape[0]):
-        a = section_aero(section_motion(q, p, kd), p, kd, setup)
-        py, pz, qx = strip(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], nl)
+        w, dw, wdot, v, dv, vdot, ph = section_motion(q, p, kd)
+        UT0, UP0, s_th, c_th, kL, kD, xA, Vx = R[p, 0], R[p, 1], R[p, 2], R[p, 3], R[p, 4], R[p, 5], R[p, 6], R[p, 7]
+        dUT, dUP = elastic_velocity(w, dw, wdot, v, dv, vdot, Vx, kd.Omega, sb)
+        py, pz, qx = strip_with((R[p, 8], R[p, 9], R[p, 10]), UT0, UP0, dUT, dUP, ph, s_th, c_th, kL, kD, xA, nl)
         if kd.pitch_rate:  # A3: the pitch-rate loads (their accelerations are in the mass matrix, A4)
-            ry, rz, rx = pitch_rate_loads(a[0], a[1], pitch_rate(q, p, kd), 0.0, 0.0, 0.0, a[5], a[6], a[7], kd.rho,
-                                          kd.ba[p], a[9])
+            ry, rz, rx = pitch_rate_loads(UT0, UP0, pitch_rate(q, p, kd), 0.0, 0.0, 0.0, s_th, c_th, kL, kd.rho,
+                                          kd.ba[p], xA)
             py = py + ry
             pz = pz + rz
             qx = qx + rx
@@ -354,21 +391,25 @@ def rhs(psi, q, u, nl, kd):
     """q' = F(x, x', psi) for the state q and the input vector u (``Input``); ``nl`` = 1.0 keeps the quadratic
     terms, 0.0 drops them (the linear system)."""
     out = np.empty(q.shape[0])
-    rhs_into(psi, q, u, nl, kd, np.empty((q.shape[0] // 2, 2)), inverse_mass(u, kd), out)
+    R = np.empty((kd.xa.shape[0], RIGID))
+    if kd.aero:
+        rigid_aero_into(psi, u, kd, R)
+    rhs_into(psi, q, u, nl, kd, np.empty((q.shape[0] // 2, 2)), inverse_mass(u, kd), R, out)
     return out
 
 
 @kernel
-def rhs_into(psi, q, u, nl, kd, F, Mi, out):
-    """``rhs`` into out, with F (3N, 2) as work space (the structural and the aerodynamic forces) and Mi =
-    ``inverse_mass`` at u: no allocation (the integrators' inner loop)."""
+def rhs_into(psi, q, u, nl, kd, F, Mi, R, out):
+    """``rhs`` into out, with F (3N, 2) as work space (the structural and the aerodynamic forces), Mi =
+    ``inverse_mass`` at u and R = ``rigid_aero_into`` at (psi, u) (when kd.aero): no allocation (the integrators'
+    inner loop)."""
     c2t, s2t = _pitch(u)
     ax, ay, az = field_acceleration(psi, u, kd.gravity, kd.Omega, kd.length, kd.precone)
     structural_forces(q, c2t, s2t, ax, ay, az, nl, kd, F)
     if kd.aero:
         for i in range(F.shape[0]):
             F[i, 1] = 0.0
-        aero_forces_into(psi, q, u, nl, kd, F, 1)
+        aero_forces_into(q, nl, kd, R, F, 1)
         for i in range(F.shape[0]):
             F[i, 0] += F[i, 1]
     if kd.pitch_rate:
