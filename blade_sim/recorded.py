@@ -40,7 +40,7 @@ def floquet_of_recording(info, batch, n_steps: int = 1440):
 
     sc, model = model_of_recording(info)
     psi = batch.psi
-    start = psi[-1] - 2 * math.pi
+    start = psi[-1] - 2 * math.pi if len(psi) else 0.0
     i0 = int(np.searchsorted(psi, start - 1e-9))
     if i0 >= len(psi) - 8 or abs(psi[i0] - start) > 1e-6:
         raise InputError(str(sc.source), "recording", "needs at least one full revolution of samples on the output "

@@ -294,3 +294,48 @@ def test_interrupted_runs_end_every_output_at_the_same_sample(tmp_path):
         assert rec.complete and len(rec) == len(table) == n, (k, n, len(table), len(rec))
         assert (out / "mod0_rated.rrd").stat().st_size > 0
         assert not list(out.glob("*.part"))
+
+
+@pytest.mark.slow
+def test_damaged_recordings_give_one_line_through_replay_and_floquet(tmp_path):
+    """65 damaged copies of a recording (bits flipped, cut, zeroed blocks, duplicated slices, garbage appended)
+    through ``replay`` and ``floquet``: each reads what it can or gives one line, never a traceback."""
+    import contextlib
+    import io
+    import random
+
+    from blade_sim.cli import main
+    from blade_sim.scenario import load_scenario
+    from blade_sim.simulate import simulate_scenario
+    from viewers.mcap_sink import McapSink
+
+    good = tmp_path / "good.mcap"
+    simulate_scenario(load_scenario(SCENARIO), duration=4.5, progress=False, sinks=(McapSink(good),))
+    src, rng = good.read_bytes(), random.Random(3)
+    for k in range(65):
+        d = bytearray(src)
+        kind = k % 5
+        if kind == 0:
+            for _ in range(rng.randint(1, 20)):
+                i = rng.randrange(len(d))
+                d[i] ^= 1 << rng.randrange(8)
+        elif kind == 1:
+            d = d[:rng.randrange(len(d))]
+        elif kind == 2:
+            i = rng.randrange(len(d))
+            d[i:i + 5000] = bytes(len(d[i:i + 5000]))
+        elif kind == 3:
+            i = rng.randrange(len(d))
+            j = min(len(d), i + rng.randint(1, 3000))
+            d = d[:j] + d[i:j] + d[j:]
+        else:
+            d += rng.randbytes(rng.randint(1, 3000))
+        p = tmp_path / f"d{k}.mcap"
+        p.write_bytes(bytes(d))
+        for argv in (["replay", str(p), "--rrd", str(tmp_path / f"d{k}.rrd")], ["floquet", str(p)]):
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                code = main(argv)
+            lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
+            assert code in (0, 1, 2) and "Traceback" not in err.getvalue(), (k, argv[0], err.getvalue()[-500:])
+            assert code == 0 or len(lines) == 1, (k, argv[0], lines)

@@ -143,6 +143,9 @@ def read_recording(path) -> Recording:
     data = [d for cid, _, d in msgs if cid in sample_ids]
     if any(len(d) != L for d in data):
         raise InputError(src, SAMPLE_TOPIC, f"a message is not {L} bytes ({len(names)} float64 fields)")
+    if not data:
+        raise InputError(src, "recording", "holds no samples" + ("" if complete else ": cut short or damaged before "
+                                                                   "its first complete chunk"))
     rows = np.frombuffer(b"".join(data), dtype="<f8").reshape(-1, len(names)).astype(float)
     rows = rows[np.unique(rows[:, 0], return_index=True)[1]]  # time order; a sample written twice counts once
     no, ni = len(info.output_names), len(info.input_names)
