@@ -258,11 +258,11 @@ def cmd_run(args) -> int:
 
     path = Path(args.scenario)
     data, _ = read_toml(path)
-    if "cosimulation" in data:  # the co-simulation master's loop does not check a stop request: Ctrl-C as usual
-        from .scenario import scenario_name
-
-        return _run_cosim(args, path, scenario_name(data, str(path)))
     with stop_on_signals():  # from the start: a signal during the set-up stops the run at its first revolution
+        if "cosimulation" in data:  # (the co-simulation at its next communication point)
+            from .scenario import scenario_name
+
+            return _run_cosim(args, path, scenario_name(data, str(path)))
         return _run(args, path)
 
 
@@ -370,9 +370,11 @@ def _cosim_files(args, path, name, out) -> int:
         o = dict(zip(rec.info.output_names, rec.batch.outputs.T))
         lines.append(f"{b}: {len(rec.batch)} samples in {mc}; tip flap {o['tip_flap'].min():+.4f} .. "
                      f"{o['tip_flap'].max():+.4f} m, mean power {o['aero_power'].mean() / 1e3:.2f} kW")
+    if run.result.message != "finished":
+        lines.append(f"{run.result.message} at t = {run.result.t[-1]:.4f} s")
     (out / f"{name}_summary.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    return 0
+    return 143 if "SIGTERM" in run.result.message else 130 if "SIGINT" in run.result.message else 0
 
 
 def cmd_paper(args) -> int:

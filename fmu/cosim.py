@@ -30,6 +30,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from blade_sim.stop import stop_on_signals
+
 from .defaults import DEFAULTS
 
 __all__ = ["CONNECTIONS", "write_ssp", "build_ssp", "cosimulate", "CosimResult", "read_parameters",
@@ -152,6 +154,7 @@ class CosimResult:
 
     t: np.ndarray
     signals: dict[str, np.ndarray]
+    message: str = "finished"  # or "interrupted by SIGINT" / "SIGTERM": the signals up to the stop
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.signals[key]
@@ -213,7 +216,7 @@ def cosimulate(ssp, stop_time: float, step: float, *, scheme: str = "jacobi", lo
     con = _connectors()
     outs = {c: [n for n, k in con[c].items() if k == "output"] for c in COMPONENTS}
     ins = {c: [(a, pa, pb) for a, pa, b, pb in CONNECTIONS if b == c] for c in COMPONENTS}
-    with tempfile.TemporaryDirectory(prefix="cosim_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="cosim_") as tmp, stop_on_signals() as stop:
         with zipfile.ZipFile(ssp) as z:
             z.extractall(tmp)
         units = {c: _Unit(c, Path(tmp) / "resources" / f"{m}.fmu", tmp, start_time, params)
@@ -242,7 +245,11 @@ def cosimulate(ssp, stop_time: float, step: float, *, scheme: str = "jacobi", lo
             rec[0] = [val[c][o] for c in COMPONENTS for o in outs[c]]
             show = progress and sys.stderr.isatty()
             t_wall = time.perf_counter()
+            done, message = n, "finished"
             for k in range(n):
+                if stop:  # SIGINT or SIGTERM (blade_sim.stop): end at this communication point, the FMUs closed
+                    done, message = k, f"interrupted by {stop.signal}"
+                    break
                 if show and (k % 50 == 0) and time.perf_counter() - t_wall > 1.0:
                     sys.stderr.write(f"\rco-simulation [{'#' * (30 * k // n):<30s}] {100 * k / n:5.1f} %")
                     sys.stderr.flush()
@@ -270,7 +277,8 @@ def cosimulate(ssp, stop_time: float, step: float, *, scheme: str = "jacobi", lo
                         call()
                     except Exception:  # noqa: BLE001 - an FMU that failed already logged why
                         pass
-    return CosimResult(t=start_time + step * np.arange(n + 1), signals={k: rec[:, i] for i, k in enumerate(rec_names)})
+    return CosimResult(t=start_time + step * np.arange(done + 1),
+                       signals={k: rec[:done + 1, i] for i, k in enumerate(rec_names)}, message=message)
 
 
 # --- co-simulation scenarios ---
