@@ -1,48 +1,17 @@
-"""The rotor on its tower as one periodic system: B identical blades (the one blade model, ``blade_sim.model``) on
-the tower top's fore-aft and side-side modes (``blade_sim.tower``), coupled as the co-simulation couples them
-(``fmu.cosim.CONNECTIONS``): the sum of the blades' ``hub_FZ`` drives the fore-aft mode, the sum of their
-``hub_FY`` the side-side one, and the tower top's acceleration and velocity are every blade's inputs
-``hub_acc_fa``/``_ss`` and ``hub_vel_fa``/``_ss``. Constant rotor speed Omega.
+"""The rotor on its tower as one periodic system: B identical blades (the one blade model) on the tower top's
+fore-aft and side-side modes (``blade_sim.tower``), coupled as the co-simulation couples them (the sums of the
+blades' ``hub_FZ`` and ``hub_FY`` drive the tower; the tower top's acceleration and velocity are every blade's hub
+inputs), at constant rotor speed. The state, stated once, with ' = d/dpsi and blade b at psi + 2 pi b / B:
 
-State (the one place it is stated), with psi the azimuth of blade 1 (blade b at psi + 2 pi b / B, b = 0 .. B-1)
-and ' = d/dpsi as for the blade:
+    z = [q_1 (6N), ..., q_B (6N), x_fa, x_ss (m), v_fa, v_ss (m/s)],   x' = v / Omega,   v' = a / Omega.
 
-    z = [q_1 (6N), ..., q_B (6N), x_fa, x_ss (m), v_fa, v_ss (m/s)],   x' = v / Omega,   v' = a / Omega,
-
-q_b the blade's nondimensional state (``blade_sim.model.signals.state_names``), x the tower-top displacements and
-v = dx/dt their velocities, a = dv/dt the accelerations (m/s^2).
-
-The algebraic loop, solved exactly: at fixed states the blades' rates q_b' and their hub forces F_b are affine in
-the hub acceleration a (it enters the blade equations as an inertial field load, H1 of ``blade_sim.model.kernel``,
-and the hub forces as the blade's inertial reaction), F = F0 + D a with D = sum_b dF_b/da from the model's own
-right-hand side and outputs at a = 0 and at the unit accelerations. The tower's m a = F(a) - k x - c v is then
-
-    (diag(m) - D) a = F0 - k x - c v,
-
-(D ~ -B M_b: the blades' mass is added to the tower's), and q_b' follows at that a. Nothing of the blade equations
-is repeated here: the model's compiled ``rhs``, ``rhs_jac`` and ``outputs`` are called per blade.
-
-The Jacobian dz'/dz follows by the chain rule with the implicit derivative da/dz = (diag(m) - D)^-1 (dF/dz at fixed
-a - [k, c]): the blade's exact Jacobian (``rhs_jac``) in its own state; the hub forces' derivatives in the blade
-state by central differences with unit steps (exact: they are quadratic in it at fixed inputs); the derivatives in
-the hub velocity (which enters the air velocity, non-polynomially through the drag factor) by a fourth-order
-central difference; those in a exactly (affine).
-
-The linear system (the paper's Eq. 25 for the rotor on its tower) is the first-order part about z = 0 of the
-coupled system of the blade's linear model (nl = 0): z' = G0(psi) + A0(psi) z with G0 = z'(psi, 0) and A0 the
-Jacobian at z = 0 (it keeps, as the blade keeps gravity's, the periodic stiffness of the hub acceleration's axial
-part at z = 0: there the tower top, undeflected, accelerates at a0 = (diag(m) - D)^-1 F0 under the blades' forces at
-rest, an axial load on the blades that the orbit, with the tower deflected, has not). Its periodic solution is
-Eq. 29 on the coupled fundamental matrix, z0 = (I - Phi)^-1 z_p; the
-linearized system (Eqs. 30-34) is the Jacobian of the nonlinear coupled system (nl = 1) along that orbit. Both
-monodromies come from fourth-order Magnus steps (``method="magnus"``, as ``blade_sim.periodic.floquet_pair``) or
-from classical RK4 (``method="rk4"``, the independent reference).
-
-Labels by participation (``blade_sim.floquet.floquet`` with groups): for two blades in the coordinates of the
-symmetric and antisymmetric motions (q_1 +- q_2) / sqrt 2 ("sym flap 1", "antisym lag 1", ...: the two-bladed
-counterpart of collective and cyclic; in axisymmetric inflow the first couple with the fore-aft mode only, the
-second with side-side only), for other blade counts per blade ("blade 2 lag 1"); "tower fa", "tower ss". The
-frequency hints: the blade's rotating frequencies, the tower's with the rotor's mass added.
+The algebraic loop is solved exactly: at fixed states the blades' rates and hub forces are affine in the hub
+acceleration a, F = F0 + D a (D from the model's own right-hand side at a = 0 and at unit a), so that
+(diag(m) - D) a = F0 - k x - c v. Nothing of the blade equations is repeated: the model's compiled ``rhs``,
+``rhs_jac`` and ``outputs`` are called per blade. Eq. 29 on the coupled fundamental matrix gives the periodic
+solution, Eqs. 30-34 the linearized system; Floquet exponents labelled by participation (sym/antisym for two
+blades, per blade otherwise, and the tower modes). The Jacobian's chain rule, the linear system's definition and
+the labels: docs/rotor.md.
 """
 
 from __future__ import annotations
