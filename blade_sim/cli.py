@@ -140,6 +140,19 @@ def _simulate(args) -> int:
     return _exit_code(res)
 
 
+def _trimmed(args, sc):
+    """(scenario, note): with ``--trimmed`` the scenario at the pitch of constant power, else as it is."""
+    if not args.trimmed:
+        return sc, None
+    from .operating import trim_scenario
+
+    sc, tp = trim_scenario(sc)
+    if tp.status != "trimmed":
+        raise InputError(sc.source, "--trimmed", f"V0 = {sc.inputs.V0:.4g} m/s is untrimmable: at most "
+                         f"{tp.max_power / 1e3:.1f} kW")
+    return sc, f"trimmed theta_GS = {math.degrees(tp.theta_GS):.4f} deg"
+
+
 def cmd_stability(args) -> int:
 
     from .scenario import load_scenario
@@ -172,17 +185,10 @@ def cmd_stability(args) -> int:
                                                                             else ""))
         return 0
     from .model import build_model
-    from .operating import lift_range, operating_point, trim_scenario
+    from .operating import lift_range, operating_point
     from .stability import stability
 
-    trim_note = None
-    if args.trimmed:
-        sc, tp = trim_scenario(sc)
-        if tp.status != "trimmed":
-            print(f"blade-sim: error: V0 = {sc.inputs.V0:.4g} m/s is untrimmable: at most {tp.max_power / 1e3:.1f} kW",
-                  file=sys.stderr)
-            return 2
-        trim_note = f"trimmed theta_GS = {math.degrees(tp.theta_GS):.4f} deg"
+    sc, trim_note = _trimmed(args, sc)
     model = build_model(sc.blade, sc.options, sc.turbine)
     inputs, _ = operating_point(sc, model)
     import warnings
@@ -216,20 +222,13 @@ def _stability_rotor(args, sc) -> int:
     """``cmd_stability`` of a scenario with a ``[tower]`` table (``blade_sim.rotor``)."""
     import warnings
 
-    from .operating import lift_range, trim_scenario
+    from .operating import lift_range
     from .rotor import report_lines, rotor_of_scenario, rotor_stability
 
     if args.sweep or args.out or args.plot:
         raise InputError(sc.source, "tower", "--sweep, --out and --plot analyse the isolated blade: not yet for a "
                          "scenario with a [tower] table")
-    trim_note = None
-    if args.trimmed:
-        sc, tp = trim_scenario(sc)
-        if tp.status != "trimmed":
-            print(f"blade-sim: error: V0 = {sc.inputs.V0:.4g} m/s is untrimmable: at most {tp.max_power / 1e3:.1f} kW",
-                  file=sys.stderr)
-            return 2
-        trim_note = f"trimmed theta_GS = {math.degrees(tp.theta_GS):.4f} deg"
+    sc, trim_note = _trimmed(args, sc)
     system = rotor_of_scenario(sc)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # they are in st.notes, printed below
