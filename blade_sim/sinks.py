@@ -18,9 +18,13 @@ from typing import Protocol
 import numpy as np
 
 from .errors import InputError, read_text
+from .model.frames import position
+from .model.jit import plain
 from .model.signals import INPUT_NAMES, INPUT_UNITS, OUTPUT_NAMES, OUTPUT_UNITS, state_names
 
-__all__ = ["RunInfo", "SampleBatch", "Sink", "MemorySink", "run_info"]
+__all__ = ["AxisDrawing", "RunInfo", "SampleBatch", "Sink", "MemorySink", "run_info"]
+
+_position = plain(position)  # the model's frame transform, on numpy arrays
 
 
 
@@ -56,24 +60,42 @@ class RunInfo:
     torsion: np.ndarray
     extra: dict = field(default_factory=dict)
 
-    def axis_points(self, psi, q, points: int = 11, scale: float = 1.0) -> np.ndarray:
-        """The deflected elastic axis drawn by the recorders: (n, K, 3) ground-frame points (X down, Y lateral,
-        Z downwind, hub centre at 0; ``blade_sim.model.frames.position``) at azimuths psi (n,) and states q (n, 6N),
-        at ``points`` of the xbar stations spread evenly from root to tip (K of them, both ends included), the
-        deflections times ``scale``."""
-        from .model.frames import position
-        from .model.jit import plain
-
+    def axis(self, points: int = 11, scale: float = 1.0) -> AxisDrawing:
+        """The deflected elastic axis as the recorders draw it, at ``points`` of the xbar stations spread evenly
+        from root to tip (both ends included), the deflections times ``scale``."""
         K0, N = len(self.xbar), int(self.n_modes)
         sel = np.arange(K0) if points >= K0 else np.unique(np.rint(np.linspace(0.0, K0 - 1, points)).astype(int))
         l = float(self.length)
+        return AxisDrawing(x0=np.asarray(self.xbar, dtype=float)[sel] * l, n_modes=N,
+                           w_of_g=scale * l * np.asarray(self.flap, dtype=float).reshape(N, -1)[:, sel],
+                           v_of_h=-scale * l * np.asarray(self.lag, dtype=float).reshape(N, -1)[:, sel],
+                           cb=math.cos(self.precone), sb=math.sin(self.precone), e1=float(self.hub_offset))
+
+
+@dataclass(frozen=True, eq=False)
+class AxisDrawing:
+    """The elastic axis drawn at K stations x0 (m): w = g @ w_of_g (flap), v = h @ v_of_h (lag, along the rotation:
+    RunInfo's sign), placed by ``blade_sim.model.frames.position`` (precone cos/sin cb, sb, hub offset e1)."""
+
+    x0: np.ndarray
+    n_modes: int
+    w_of_g: np.ndarray
+    v_of_h: np.ndarray
+    cb: float
+    sb: float
+    e1: float
+
+    def points(self, psi, q) -> np.ndarray:
+        """(n, K, 3) ground-frame points (X down, Y lateral, Z downwind, hub centre at 0) at azimuths psi (n,) and
+        states q (n, 6N)."""
+        N = self.n_modes
         q = np.atleast_2d(np.asarray(q, dtype=float))
-        w = scale * l * (q[:, :N] @ np.asarray(self.flap, dtype=float).reshape(N, -1)[:, sel])
-        v = -scale * l * (q[:, N:2 * N] @ np.asarray(self.lag, dtype=float).reshape(N, -1)[:, sel])
         psi = np.atleast_1d(np.asarray(psi, dtype=float))[:, None]
-        X, Y, Z = plain(position)(np.asarray(self.xbar, dtype=float)[sel] * l, v, w, np.cos(psi), np.sin(psi),
-                                  math.cos(self.precone), math.sin(self.precone), float(self.hub_offset))
-        return np.stack(np.broadcast_arrays(X, Y, Z), axis=-1)
+        out = np.empty((len(psi), len(self.x0), 3))
+        v, w = q[:, N:2 * N] @ self.v_of_h, q[:, :N] @ self.w_of_g
+        out[:, :, 0], out[:, :, 1], out[:, :, 2] = _position(self.x0, v, w, np.cos(psi), np.sin(psi), self.cb, self.sb,
+                                                             self.e1)
+        return out
 
 
 @dataclass(frozen=True, eq=False)

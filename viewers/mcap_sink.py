@@ -137,6 +137,7 @@ class McapSink:
         self._last_t = float(t[-1])
         tn = np.rint(t * _NS).astype(np.int64)
         scene = self._scene_rows(rows[:, 1]) if self.scene_per_rev else np.zeros(0, dtype=np.int64)
+        axis = dict(zip(scene.tolist(), self._axis.points(rows[scene, 1], rows[scene, -self._n_states:])))
         # Channel.log only dispatches on the message's type to its base's log: for bytes, call that directly
         raw, L, log = rows.tobytes(), 8 * self._width, self._sample.base.log
         keys = tn // self._flush_ns  # a flush (the chunk to disk) as a new window of flush_seconds begins
@@ -149,7 +150,7 @@ class McapSink:
             for i in range(a, b):
                 log(raw[i * L:(i + 1) * L], tl[i], None)
             for i in scene[(scene >= a) & (scene < b)].tolist():
-                self._log_scene(tl[i], rows[i])
+                self._log_scene(tl[i], rows[i, 1], axis[i])
 
     def close(self) -> None:
         if self._closed:
@@ -188,7 +189,8 @@ class McapSink:
         import foxglove.messages as fm
 
         l, e1, H = float(info.length), float(info.hub_offset), float(info.hub_height)
-        self._info, self._e1 = info, e1
+        self._axis, self._e1 = info.axis(self.scene_points, self.display_scale), e1
+        self._n_states = len(info.state_names)
         self._hub_pose = fm.Pose(position=fm.Vector3(z=H), orientation=fm.Quaternion(y=_Q45, w=_Q45))
         d_hub, d_tower, self._thick = max(1.2 * e1, 0.05 * l), max(0.04 * H, 0.05 * l), max(0.02 * l, 0.05)
         self._fixed = dict(
@@ -207,10 +209,9 @@ class McapSink:
         self._sector = k[-1]
         return np.flatnonzero(k != prev)
 
-    def _log_scene(self, tn: int, row: np.ndarray) -> None:
+    def _log_scene(self, tn: int, psi: float, P: np.ndarray) -> None:
+        """One SceneUpdate at log time tn (ns): the blade's axis points P (K, 3) at azimuth psi."""
         fm = self._fm
-        psi = row[1]
-        P = self._info.axis_points(psi, row[-len(self._info.state_names):], self.scene_points, self.display_scale)[0]
         if not np.isfinite(P).all():
             return
         cp, sp = math.cos(psi), math.sin(psi)

@@ -149,6 +149,7 @@ class RerunSink:
         self._entities = list(SCALAR_ENTITIES)
         self._cols = [names.index(o) for series in SCALAR_ENTITIES.values() for o, _ in series]
         self._widths = [len(series) for series in SCALAR_ENTITIES.values()]
+        self._axis, self._ends = info.axis(self.strip_points, self.display_scale), info.axis(2)
         self._static(info)
 
     def write(self, batch) -> None:
@@ -223,7 +224,7 @@ class RerunSink:
                 static=True, strict=True)
         # the undeflected tip's circle: the rotor disc, seen whichever way the blade points
         psi = np.linspace(0.0, 2.0 * math.pi, 97)
-        tip = info.axis_points(psi, np.zeros((len(psi), len(info.state_names))), 2)[:, -1]
+        tip = info.axis(2).points(psi, np.zeros((len(psi), len(info.state_names))))[:, -1]
         rec.log("scene/tip_path", rr.LineStrips3D([tip.astype(np.float32)], radii=[0.04], colors=[[120, 120, 120]]),
                 static=True, strict=True)
         for e, series in SCALAR_ENTITIES.items():
@@ -278,9 +279,8 @@ class RerunSink:
         if m == 0:
             return
         rr = _rr()
-        info = self.info
-        pts = info.axis_points(ps, q, self.strip_points, self.display_scale).astype(np.float32)
-        ends = info.axis_points(ps, np.zeros_like(q), 2).astype(np.float32)  # the undeformed axis: root, tip
+        pts = self._axis.points(ps, q).astype(np.float32)
+        ends = self._ends.points(ps, np.zeros_like(q)).astype(np.float32)  # the undeformed axis: root, tip
         sidx = [rr.TimeColumn("sim_time", duration=ts), rr.TimeColumn("revolution", sequence=self._rev(ps))]
         desc = rr.LineStrips3D.descriptor_strips()
         for e, p in (("blade/elastic_axis", pts), ("blade/undeformed", ends)):
