@@ -350,6 +350,16 @@ def _magnus_pair(sys: RotorTower, psi0, n_steps, linearized):
     return Phi, qp, z0, trL, PhiN, trN, len(steps) - 1
 
 
+def _rk4_linear(A0, Am, A1, X, h):
+    """One classical RK4 step of X' = A(psi) X with A at the step's start, middle and end; and the step's
+    integral of trace A by Simpson's rule (Liouville's check)."""
+    k1 = A0 @ X
+    k2 = Am @ (X + 0.5 * h * k1)
+    k3 = Am @ (X + 0.5 * h * k2)
+    k4 = A1 @ (X + h * k3)
+    return X + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), h / 6.0 * (np.trace(A0) + 4 * np.trace(Am) + np.trace(A1))
+
+
 def _rk4_pair(sys: RotorTower, psi0, n_steps, linearized):
     """Classical RK4 of the augmented linear system and of the linearized one about its periodic orbit (the orbit
     integrated alongside by the same RK4 on the linear system); the traces by Simpson's rule on the stages."""
@@ -367,12 +377,8 @@ def _rk4_pair(sys: RotorTower, psi0, n_steps, linearized):
     for k in range(n_steps):
         p = psi0 + k * h
         A0, Am, A1 = aug(p), aug(p + 0.5 * h), aug(p + h)
-        k1 = A0 @ M
-        k2 = Am @ (M + 0.5 * h * k1)
-        k3 = Am @ (M + 0.5 * h * k2)
-        k4 = A1 @ (M + h * k3)
-        M = M + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        trL += h / 6.0 * (np.trace(A0) + 4 * np.trace(Am) + np.trace(A1))
+        M, dtr = _rk4_linear(A0, Am, A1, M, h)
+        trL += dtr
     Phi, qp = M[:n, :n].copy(), M[:n, n].copy()
     z0 = _eq29(Phi, qp)
     PhiN, trN = None, math.nan
@@ -392,12 +398,8 @@ def _rk4_pair(sys: RotorTower, psi0, n_steps, linearized):
             J0 = sys.jacobian(p, y[:n])[1]
             Jm = sys.jacobian(p + 0.5 * h, ym[:n])[1]
             J1 = sys.jacobian(p + h, yn[:n])[1]
-            k1 = J0 @ P
-            k2 = Jm @ (P + 0.5 * h * k1)
-            k3 = Jm @ (P + 0.5 * h * k2)
-            k4 = J1 @ (P + h * k3)
-            P = P + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            trN += h / 6.0 * (np.trace(J0) + 4 * np.trace(Jm) + np.trace(J1))
+            P, dtr = _rk4_linear(J0, Jm, J1, P, h)
+            trN += dtr
             y = yn
         PhiN = P
     return Phi, qp, z0, trL, PhiN, trN, n_steps
