@@ -137,7 +137,7 @@ def _simulate(args) -> int:
 
         plot_response(res, Om, args.plot)
         print(f"wrote {args.plot}")
-    return _exit_code(res)
+    return _exit_code(res.message)
 
 
 def _trimmed(args, sc):
@@ -297,7 +297,7 @@ def _run(args, path) -> int:
     if res.status == -1:  # the recordings and the table hold what was computed before the divergence
         print(f"blade-sim: {res.message}; {len(res.t)} samples", file=sys.stderr)
         return 1
-    return _exit_code(res)
+    return _exit_code(res.message)
 
 
 def _tower_note(sc) -> list[str]:
@@ -324,11 +324,14 @@ def _run_summary(sc, res, lift) -> list[str]:
 
 
 
-def _exit_code(res) -> int:
-    """0 for a finished run; 128 + the signal's number (130 Ctrl-C, 143 SIGTERM) for an interrupted one."""
-    if not res.interrupted:
+def _exit_code(message: str) -> int:
+    """0 for a run that was not stopped by a signal; 128 + the signal's number (130 Ctrl-C, 143 SIGTERM) for one
+    whose message is blade_sim.stop's "interrupted by SIGNAME"."""
+    import signal
+
+    if not message.startswith("interrupted by SIG"):
         return 0
-    return 143 if "SIGTERM" in res.message else 130
+    return 128 + int(getattr(signal, message.split()[2], signal.SIGINT))
 
 
 def _lift_range(sc):
@@ -373,7 +376,7 @@ def _cosim_files(args, path, name, out) -> int:
         lines.append(f"{run.result.message} at t = {run.result.t[-1]:.4f} s")
     (out / f"{name}_summary.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    return 143 if "SIGTERM" in run.result.message else 130 if "SIGINT" in run.result.message else 0
+    return _exit_code(run.result.message)
 
 
 def cmd_paper(args) -> int:

@@ -558,7 +558,7 @@ def simulate_scenario(scenario, duration: float | None = None, progress: bool = 
                 done += k
                 bar.update(done)
         except KeyboardInterrupt:
-            status, message = 1, "interrupted"
+            status, message = 1, "interrupted by SIGINT"  # KeyboardInterrupt: a second Ctrl-C
         finally:
             bar.close()
             _close_all(sinks)
