@@ -73,8 +73,11 @@ def read_toml(path: str | Path) -> tuple[dict, str]:
     are one line naming the file."""
     src = str(path)
     text = read_text(path)
+    # a bound before the parser recurses (brackets in strings only overestimate it), walked only where there are
+    # enough brackets to nest too deep
     depth = max_depth = 0
-    for ch in text:  # a cheap bound before the parser recurses (brackets in strings only overestimate it)
+    deep_enough = text.count("[") + text.count("{") > 2 * MAX_NESTING
+    for ch in text if deep_enough else "":
         if ch in "[{":
             depth += 1
             max_depth = max(max_depth, depth)
