@@ -338,8 +338,11 @@ def test_live_server_serves_while_the_run_records(recording, tmp_path):
     finally:
         sink.close()
     assert len(read_recording(tmp_path / "live.mcap")) == 10
+    deadline = time.monotonic() + 10.0  # the SDK's server releases its port soon after stop(), not at once
     with pytest.raises(OSError):
-        socket.create_connection(("127.0.0.1", port), timeout=2).close()
+        while time.monotonic() < deadline:
+            socket.create_connection(("127.0.0.1", port), timeout=2).close()
+            time.sleep(0.05)
 
 
 def test_the_foxglove_layout_plots_fields_of_the_recording(recording):

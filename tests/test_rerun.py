@@ -219,13 +219,13 @@ def test_blueprint(run):
                                rtol=1e-6)  # the ground, X = H
     # each time-series view: one scalar entity, its name with the unit, a legend for two series
     series_views = {name[e]: e for e in views if e != v3d}
-    assert sorted(series_views) == sorted(n for n, _ in VIEWS)
-    for n, ent in VIEWS:
+    assert sorted(series_views) == sorted(n for n, _, _ in VIEWS)
+    for n, ent, _ in VIEWS:
         e = series_views[n]
         assert query[e] == {f"/{ent}"}, (n, query[e])
         assert n.endswith(("[m]", "[rad]", "[N m]"))
         assert bp[e + "/PlotLegend"]["PlotLegend:visible"] == [len(SCALAR_ENTITIES[ent]) > 1], n
-    assert sorted(ent for _, ent in VIEWS) == sorted(SCALAR_ENTITIES)
+    assert sorted(ent for _, ent, _ in VIEWS) == sorted(SCALAR_ENTITIES)
     assert bp["/blueprint_panel"]["PanelBlueprint:state"] == bp["/selection_panel"]["PanelBlueprint:state"] == [2]
     tp = bp["/time_panel"]
     assert tp["TimePanelBlueprint:timeline"] == ["sim_time"] and tp["TimePanelBlueprint:loop_mode"] == [3]  # all

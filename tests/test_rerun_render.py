@@ -171,7 +171,7 @@ def test_the_views_of_the_default_blueprint(rendered):
     assert state.recordings and state.active_recording
     kinds = {v.name: v.view_class for v in state.views}
     assert sorted(kinds.values()) == ["3D", "TimeSeries", "TimeSeries", "TimeSeries", "TimeSeries"], kinds
-    assert {name for name, _ in VIEWS} <= set(kinds)
+    assert {name for name, _, _ in VIEWS} <= set(kinds)
     for v in state.views:
         assert v.visible and not [r for r in v.reports if r.severity == "error"], (v.name, v.reports)
     h, w, _ = rendered["window"].shape
@@ -189,7 +189,7 @@ def test_the_3d_view_shows_the_blade(rendered):
     assert xs.max() - xs.min() > 0.15 * w or ys.max() - ys.min() > 0.15 * h  # a blade, not a dot
 
 
-@pytest.mark.parametrize("name,entity", VIEWS)
+@pytest.mark.parametrize("name,entity", [v[:2] for v in VIEWS])
 def test_each_plot_shows_its_curves_and_y_labels(rendered, name, entity):
     img = rendered["views"][name]
     h, w, _ = img.shape

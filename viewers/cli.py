@@ -1,32 +1,15 @@
 """``blade-sim replay`` and ``blade-sim floquet``: what can be done with a recording (MCAP). ``register(subparsers)``
-adds them to blade-sim's command line (``blade_sim/cli.py``, the application layer, which also holds ``blade-sim
-run``, the command that records; the library imports no recorder, and the recorders import no FMU code)."""
+adds them to blade-sim's command line (``blade_sim/cli.py``, which also holds ``blade-sim run``, the command that
+records, and reports an ``InputError`` as one line with exit code 2)."""
 
 from __future__ import annotations
 
-import sys
-
-
-def _err(msg: str) -> int:
-    print(f"blade-sim: error: {msg}", file=sys.stderr)
-    return 2
-
-
-def _read(path):
-    from .mcap_reader import read_recording
-
-    return read_recording(path)
-
 
 def _replay(args) -> int:
-    from blade_sim.errors import InputError
-
-    try:
-        rec = _read(args.recording)
-    except InputError as e:
-        return _err(str(e))
+    from .mcap_reader import read_recording
     from .rerun_sink import write_rrd
 
+    rec = read_recording(args.recording)
     write_rrd(rec.info, rec.batch, args.rrd)
     print(f"{args.recording}: {len(rec.batch)} samples" + ("" if rec.complete else " (file cut short: read up to its "
                                                             "last complete chunk)") + f" -> {args.rrd}")
@@ -34,23 +17,20 @@ def _replay(args) -> int:
 
 
 def _floquet(args) -> int:
-    from blade_sim.errors import InputError
     from blade_sim.recorded import floquet_of_recording
 
-    try:
-        rec = _read(args.recording)
-        res, sc = floquet_of_recording(rec.info, rec.batch)
-    except InputError as e:
-        return _err(str(e))
+    from .mcap_reader import read_recording
+
+    rec = read_recording(args.recording)
+    res, sc = floquet_of_recording(rec.info, rec.batch)
     print(f"{args.recording}: scenario {sc.name}, linearized along the last recorded revolution"
           + ("" if rec.complete else " (file cut short)"))
     print(f"{'mode':12s} {'zeta (1/Omega)':>15s} {'omega (per rev)':>16s}")
     seen = set()
     for z, w, lab in sorted(zip(res.zeta, res.omega, res.labels), key=lambda r: (str(r[2]), -r[1])):
-        if (lab, round(z, 12)) in seen:
-            continue
-        seen.add((lab, round(z, 12)))
-        print(f"{str(lab):12s} {z:15.6f} {abs(w):16.4f}")
+        if (lab, round(z, 12)) not in seen:
+            seen.add((lab, round(z, 12)))
+            print(f"{str(lab):12s} {z:15.6f} {abs(w):16.4f}")
     return 0
 
 

@@ -4,14 +4,15 @@
     rec.info, rec.batch    # blade_sim.sinks.RunInfo and SampleBatch (t, psi, outputs, states, inputs; time order)
     rec.complete           # False when the file has no summary (its process was killed): read up to its last chunk
 
-A complete file is read through its summary (``mcap.reader.SeekingReader``), one cut short linearly up to its last
-complete record (``mcap.stream_reader.StreamReader``). Errors are one line, ``blade_sim.errors.InputError``
+The file is read linearly (``mcap.stream_reader.StreamReader``, CRCs checked) up to its footer, or up to its last
+complete record when it was cut short. Errors are one line, ``blade_sim.errors.InputError``
 naming the file; a recording of another format version says which. The format: docs/recording.md.
 """
 
 from __future__ import annotations
 
 import os
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,29 +42,14 @@ class Recording:
         return len(self.batch)
 
 
-def _read_indexed(f):
-    """(metadata, channels {id: (topic, schema text)}, messages [(channel id, log_time, data)]), or None for a
-    file without a usable summary."""
-    from mcap.reader import SeekingReader
-
-    f.seek(0)
-    reader = SeekingReader(f)
-    summary = reader.get_summary()
-    if summary is None:
-        return None
-    meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    chans = {cid: (c.topic, summary.schemas[c.schema_id].data if c.schema_id in summary.schemas else b"")
-             for cid, c in summary.channels.items()}
-    return meta, chans, [(m.channel_id, m.log_time, m.data) for _, _, m in reader.iter_messages(log_time_order=True)]
-
-
-def _read_stream(f):
-    """As _read_indexed, by a linear read up to the first record that is cut off or damaged."""
-    from mcap.records import Channel, Message, Metadata, Schema
+def _read(f):
+    """(metadata, channels {id: (topic, schema text)}, messages [(channel id, data)], whether the file ended with
+    its footer), read linearly up to the first record that is cut off or damaged."""
+    from mcap.records import Channel, Footer, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
+    meta, schemas, chans, msgs, complete = {}, {}, {}, [], False
     f.seek(0)
-    meta, schemas, chans, msgs = {}, {}, {}, []
     try:
         for r in StreamReader(f, validate_crcs=True).records:
             if isinstance(r, Metadata):
@@ -73,21 +59,18 @@ def _read_stream(f):
             elif isinstance(r, Channel):
                 chans[r.id] = (r.topic, schemas.get(r.schema_id, b""))
             elif isinstance(r, Message):
-                msgs.append((r.channel_id, r.log_time, r.data))
+                msgs.append((r.channel_id, r.data))
+            elif isinstance(r, Footer):
+                complete = True
     except Exception:  # noqa: BLE001 - the end of the complete records, or a damaged one: keep what came before
         pass
-    msgs.sort(key=lambda m: m[1])
-    return meta, chans, msgs
+    return meta, chans, msgs, complete
 
 
 def _format(meta: dict, chans: dict) -> str:
     """The recording's format version ("?" when it says none)."""
     fmt = meta.get("versions", {}).get("format", meta.get("run_info", {}).get("format_version", ""))
-    if fmt.startswith("blade-sim-mcap "):
-        return fmt.split(" ", 1)[1]
-    if fmt:
-        return fmt
-    return "1" if any(t == "/modal_state" for t, _ in chans.values()) else "?"
+    return fmt.removeprefix("blade-sim-mcap ") or ("1" if any(t == "/modal_state" for t, _ in chans.values()) else "?")
 
 
 def read_recording(path) -> Recording:
@@ -99,20 +82,13 @@ def read_recording(path) -> Recording:
             if f.read(len(MAGIC)) != MAGIC:
                 raise InputError(src, "file", "is empty" if size == 0 else
                                  "is not an MCAP file (bad magic bytes at the start)")
-            try:
-                got = _read_indexed(f)
-            except Exception:  # noqa: BLE001 - no footer or a damaged summary: read the data section linearly
-                got = None
-            complete = got is not None
-            if got is None:
-                got = _read_stream(f)
+            meta, chans, msgs, complete = _read(f)
     except FileNotFoundError:
         raise InputError(src, "file", "no such file") from None
     except IsADirectoryError:
         raise InputError(src, "file", "is a directory, not an MCAP recording") from None
     except OSError as e:
         raise InputError(src, "file", f"cannot be read ({e.strerror})") from None
-    meta, chans, msgs = got
     if "run_info" not in meta:
         raise InputError(src, "recording", "is not a blade-sim recording (no 'run_info' metadata record)"
                          if complete else "was cut short before its metadata was written")
@@ -135,12 +111,9 @@ def read_recording(path) -> Recording:
         if not ok:
             raise InputError(src, SAMPLE_TOPIC, "the channel's schema does not list the fields of the run_info "
                              "metadata (t, psi, outputs, inputs, states) in order")
-    topic_of = {cid: t for cid, (t, _) in chans.items()}
-    n_messages: dict[str, int] = {}
-    for cid, _, _ in msgs:
-        n_messages[topic_of.get(cid, "?")] = n_messages.get(topic_of.get(cid, "?"), 0) + 1
+    n_messages = dict(Counter(chans.get(cid, ("?",))[0] for cid, _ in msgs))
     L = 8 * len(names)
-    data = [d for cid, _, d in msgs if cid in sample_ids]
+    data = [d for cid, d in msgs if cid in sample_ids]
     if any(len(d) != L for d in data):
         raise InputError(src, SAMPLE_TOPIC, f"a message is not {L} bytes ({len(names)} float64 fields)")
     if not data:

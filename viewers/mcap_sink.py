@@ -4,9 +4,8 @@ can stream the same channels live to the Foxglove app:
     simulate_scenario(sc, sinks=(McapSink("run.mcap"),))                # a file
     simulate_scenario(sc, sinks=(McapSink("run.mcap", serve=8765),))    # and live: Foxglove, ws://localhost:8765
 
-``/sample`` holds one message per output sample (every output, input and modal coordinate as a float64 field
-with its unit in the schema), ``/blade_scene`` a foxglove.SceneUpdate of the deflected blade a few times a
-revolution; metadata records hold the scenario, the blade and the RunInfo. The format: docs/recording.md.
+``/sample``: one message per output sample, every signal a float64 field; ``/blade_scene``: a foxglove.SceneUpdate
+of the deflected blade; metadata records make the file self-contained. The format: docs/recording.md.
 
 Written by the Foxglove SDK (Rust core): it logs a message in about a third of the time of mcap's Python Writer
 (``benchmarks/bench_logging.py``), writes Foxglove's own SceneUpdate, and serves the channels over WebSocket. The
@@ -18,6 +17,7 @@ from __future__ import annotations
 
 import errno
 import math
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -41,10 +41,6 @@ def _check(name, v, ok, rule):
         raise InputError("McapSink", name, f"{rule}, got {v!r}")
 
 
-def _integer(v):
-    return isinstance(v, int)
-
-
 class McapSink:
     """Records a run to the MCAP file ``path`` (None: live only) and/or serves it on the Foxglove WebSocket port
     ``serve`` (None: no server; the app connects to ws://localhost:PORT).
@@ -58,16 +54,13 @@ class McapSink:
     def __init__(self, path=None, *, serve: int | None = None, flush_seconds: float = 1.0,
                  compression: str = "lz4", scene_per_rev: int = 12, scene_points: int = 11,
                  display_scale: float = 1.0):
-        _check("flush_seconds", flush_seconds, lambda v: isinstance(v, (int, float)) and 0 < v <= 1e6,
-               "must be a number in (0, 1e6] s")
+        number, integer = (lambda v: isinstance(v, (int, float))), (lambda v: isinstance(v, int))
+        _check("flush_seconds", flush_seconds, lambda v: number(v) and 0 < v <= 1e6, "must be a number in (0, 1e6] s")
         _check("compression", compression, lambda v: v in ("zstd", "lz4", "none"), "must be 'zstd', 'lz4' or 'none'")
-        _check("scene_per_rev", scene_per_rev, lambda v: _integer(v) and 0 <= v <= 3600,
-               "must be an integer in [0, 3600]")
-        _check("scene_points", scene_points, lambda v: _integer(v) and 2 <= v <= 10000,
-               "must be an integer in [2, 10000]")
-        _check("display_scale", display_scale, lambda v: isinstance(v, (int, float)) and 0 < v < 1e6,
-               "must be a number in (0, 1e6)")
-        _check("serve", serve, lambda v: v is None or (_integer(v) and 0 <= v <= 65535),
+        for name, v, lo, hi in (("scene_per_rev", scene_per_rev, 0, 3600), ("scene_points", scene_points, 2, 10000)):
+            _check(name, v, lambda v, lo=lo, hi=hi: integer(v) and lo <= v <= hi, f"must be an integer in [{lo}, {hi}]")
+        _check("display_scale", display_scale, lambda v: number(v) and 0 < v < 1e6, "must be a number in (0, 1e6)")
+        _check("serve", serve, lambda v: v is None or (integer(v) and 0 <= v <= 65535),
                "must be a TCP port in [0, 65535] or None")
         if path is None and serve is None:
             raise InputError("McapSink", "path", "a file path or a port to serve on is needed, got neither")
@@ -96,7 +89,7 @@ class McapSink:
             w.write_metadata("scenario", {"name": str(info.scenario_name), "text": str(info.scenario_text)})
             w.write_metadata("blade", {"text": str(info.blade_text)})
             versions = {str(k): str(v) for k, v in dict(info.versions).items()}
-            versions.update({"foxglove-sdk": _version("foxglove-sdk"), "format": FORMAT})
+            versions.update({"foxglove-sdk": version("foxglove-sdk"), "format": FORMAT})
             w.write_metadata("versions", versions)
             w.write_metadata("run_info", info_metadata(info))
         fields = sample_fields(info)
@@ -125,15 +118,10 @@ class McapSink:
         if not (t[0] >= 0 and math.isfinite(t[-1]) and (n == 1 or bool((np.diff(t) > 0).all()))) or (
                 self._last_t is not None and t[0] <= self._last_t):  # increasing between finite ends: all finite
             raise ValueError("McapSink.write: sample times must be finite, >= 0 and increasing across batches")
-        rows = np.empty((n, self._width), dtype="<f8")
-        parts = (t, batch.psi, batch.outputs, batch.inputs, batch.states)
-        c = 0
-        for p in parts:
-            p = np.asarray(p, dtype=float).reshape(n, -1)
-            rows[:, c:c + p.shape[1]] = p
-            c += p.shape[1]
-        if c != self._width:
-            raise ValueError(f"McapSink.write: a sample has {c} values, the RunInfo {self._width}")
+        rows = np.column_stack([np.asarray(p, dtype="<f8").reshape(n, -1)
+                                for p in (t, batch.psi, batch.outputs, batch.inputs, batch.states)])
+        if rows.shape[1] != self._width:
+            raise ValueError(f"McapSink.write: a sample has {rows.shape[1]} values, the RunInfo {self._width}")
         self._last_t = float(t[-1])
         tn = np.rint(t * _NS).astype(np.int64)
         scene = self._scene_rows(rows[:, 1]) if self.scene_per_rev else np.zeros(0, dtype=np.int64)
@@ -224,11 +212,3 @@ class McapSink:
                                 lines=lines, **self._fixed)
         self._scene.log(fm.SceneUpdate(entities=[entity]), log_time=tn)
 
-
-def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(dist)
-    except PackageNotFoundError:
-        return "?"

@@ -5,10 +5,9 @@
     write_rrd(info, batch, "run.rrd")                          # one RunInfo and SampleBatch (e.g. from an .mcap)
 
 Each sink has its own ``rr.RecordingStream`` with ``blueprint()`` as its default: the deflected blade in 3D over
-its tip's circle, and one time-series view per group of outputs. One scalar entity per view, so that a legend
-lists its own series (rerun's cost goes with the rows: a sample is a row of each); ``write`` keeps the batches and
-sends them a few times a run with one ``send_columns`` per entity. Entities, timelines and blueprint:
-docs/recording.md; the cost: ``benchmarks/bench_logging.py``.
+its tip's circle, and one time-series view per scalar entity, so that a legend lists that view's series only.
+``write`` buffers batches and sends them with one ``send_columns`` per entity. Entities, timelines and blueprint:
+docs/recording.md (rerun-sdk 0.46); the cost: ``benchmarks/bench_logging.py``.
 """
 
 from __future__ import annotations
@@ -21,22 +20,17 @@ import numpy as np
 
 __all__ = ["RerunSink", "write_rrd", "blueprint", "SCALAR_ENTITIES", "STRIP_ENTITIES", "TIMELINES"]
 
-# entity -> its series: (output name, series label), one instance of Scalars each; the units are in the view names.
-# One entity per time-series view, so that a view's legend lists that view's series only (a sample is a row of
-# each: rerun's cost goes with the rows, each carrying its row id and both timelines)
-SCALAR_ENTITIES = {
-    "signals/tip_deflection": (("tip_flap", "flap"), ("tip_lag", "lag")),
-    "signals/tip_torsion": (("tip_torsion", "torsion"),),
-    "signals/root_M_out": (("root_M_out", "force summation"), ("mc_M_out", "moment-curvature")),
-    "signals/root_M_in": (("root_M_in", "force summation"), ("mc_M_in", "moment-curvature")),
-}
-# the time-series views, a 2 x 2 grid row by row: name (with the unit), entity
+# the time-series views, a 2 x 2 grid row by row: name (with the unit), its entity, the entity's series (output
+# name, label: one instance of Scalars each); a sample is a row of each entity
 VIEWS = (
-    ("tip flap and lag [m]", "signals/tip_deflection"),
-    ("tip torsion [rad]", "signals/tip_torsion"),
-    ("root out-of-plane moment [N m]", "signals/root_M_out"),
-    ("root in-plane moment [N m]", "signals/root_M_in"),
+    ("tip flap and lag [m]", "signals/tip_deflection", (("tip_flap", "flap"), ("tip_lag", "lag"))),
+    ("tip torsion [rad]", "signals/tip_torsion", (("tip_torsion", "torsion"),)),
+    ("root out-of-plane moment [N m]", "signals/root_M_out",
+     (("root_M_out", "force summation"), ("mc_M_out", "moment-curvature"))),
+    ("root in-plane moment [N m]", "signals/root_M_in",
+     (("root_M_in", "force summation"), ("mc_M_in", "moment-curvature"))),
 )
+SCALAR_ENTITIES = {ent: series for _, ent, series in VIEWS}
 SERIES_COLORS = ((31, 119, 180), (255, 127, 14))  # the first and the second series of an entity
 STRIP_ENTITIES = ("blade/elastic_axis", "blade/undeformed")
 STATIC_ENTITIES = ("scene/hub", "scene/tower", "scene/tip_path", "info/scenario", "info/blade")
@@ -52,10 +46,9 @@ def _rr():
 
 
 def blueprint(display_scale: float = 10.0, length: float | None = None, hub_height: float | None = None):
-    """The default blueprint: the 3D blade on the left; on the right a 2 x 2 grid of time series, the tip
-    deflections (flap and lag; torsion) and the root moments (out-of-plane; in-plane: force summation against
-    moment-curvature). ``length`` (hub centre to tip, m) places the eye upwind, to the side and above, the whole
-    rotor disc in view; ``hub_height`` (m) puts the 3D grid on the ground."""
+    """The 3D blade on the left, the ``VIEWS`` in a 2 x 2 grid on the right. ``length`` (hub centre to tip, m)
+    places the eye upwind, to the side and above, the whole rotor disc in view; ``hub_height`` (m) puts the 3D grid
+    on the ground."""
     import rerun.blueprint as rrb
 
     eye = grid = None
@@ -70,21 +63,19 @@ def blueprint(display_scale: float = 10.0, length: float | None = None, hub_heig
         rrb.TimeSeriesView(origin=f"/{ent}", contents=[f"/{ent}"], name=name,
                            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightBottom,
                                                       visible=len(SCALAR_ENTITIES[ent]) > 1))
-        for name, ent in VIEWS), grid_columns=2)
+        for name, ent, _ in VIEWS), grid_columns=2)
     return rrb.Blueprint(rrb.Horizontal(scene, plots, column_shares=[2, 3]),
                          rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
                          rrb.TimePanel(state="collapsed", timeline="sim_time", loop_mode="all"))
 
 
 class RerunSink:
-    """Records a run for Rerun: an .rrd file at ``path`` (headless, the default), and/or live to a viewer
-    (``spawn=True`` starts one on ``port``; ``connect`` is the URL of a running one, e.g.
-    ``"rerun+http://127.0.0.1:9876/proxy"``; ``connect=True`` means that default URL).
+    """Records a run for Rerun: an .rrd file at ``path`` and/or live to a viewer (``spawn=True`` starts one on
+    ``port``; ``connect`` is the URL of a running one, True for rerun's default URL).
 
-    ``display_scale`` multiplies the deflections drawn in 3D (not the scalars); ``strip_every`` decimates the 3D
-    line strips to every n-th sample (counted over the whole run); ``flush_seconds`` (simulated time) and
-    ``flush_wall`` (wall time) bound how long samples wait in the sink's buffer before they are sent to rerun. The
-    entities: docs/recording.md.
+    ``display_scale`` multiplies the deflections drawn in 3D (not the scalars); ``strip_every`` draws the 3D line
+    strips at every n-th sample of the run; ``flush_seconds`` (simulated time) and ``flush_wall`` (wall time)
+    bound how long samples wait in the sink's buffer before they are sent to rerun.
     """
 
     def __init__(self, path=None, *, spawn: bool = False, connect=None, application_id: str = "blade-sim",
@@ -93,44 +84,30 @@ class RerunSink:
                  strip_points: int = 11):
         if path is None and not spawn and not connect:
             raise ValueError("RerunSink needs a path (an .rrd file), spawn=True or a connect URL")
-        if not (int(strip_every) >= 1):
-            raise ValueError(f"strip_every must be >= 1, got {strip_every!r}")
-        if isinstance(strip_points, bool) or not isinstance(strip_points, int) or strip_points < 2:
-            raise ValueError(f"strip_points must be an integer >= 2, got {strip_points!r}")
-        if not (math.isfinite(display_scale) and display_scale > 0):
-            raise ValueError(f"display_scale must be > 0, got {display_scale!r}")
-        for name, v in (("flush_seconds", flush_seconds), ("flush_wall", flush_wall)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        self.path = None if path is None else str(path)
-        self.spawn = bool(spawn)
+        for name, v, kind, lo in (("strip_every", strip_every, int, 1), ("strip_points", strip_points, int, 2),
+                                  ("display_scale", display_scale, float, None),  # lo None: > 0
+                                  ("flush_seconds", flush_seconds, float, 0), ("flush_wall", flush_wall, float, 0)):
+            ok = not isinstance(v, bool) and isinstance(v, int if kind is int else (int, float)) and math.isfinite(v)
+            if not ok or (v <= 0 if lo is None else v < lo):
+                rule = ("an integer" if kind is int else "a finite number") + (" > 0" if lo is None else f" >= {lo}")
+                raise ValueError(f"{name} must be {rule}, got {v!r}")
+        self.path, self.spawn, self.port = None if path is None else str(path), bool(spawn), int(port)
         self.connect = "rerun+http://127.0.0.1:9876/proxy" if connect is True else connect
-        self.application_id = application_id
-        self.display_scale = float(display_scale)
-        self.strip_every = int(strip_every)
-        self.strip_points = strip_points
-        self.port = int(port)
-        self.recording_id = recording_id
-        self.flush_timeout = float(flush_timeout)
-        self.flush_seconds = float(flush_seconds)
-        self.flush_wall = float(flush_wall)
+        self.application_id, self.recording_id = application_id, recording_id
+        self.display_scale, self.strip_every, self.strip_points = float(display_scale), strip_every, strip_points
+        self.flush_timeout, self.flush_seconds, self.flush_wall = float(flush_timeout), float(flush_seconds), \
+            float(flush_wall)
         self.rec = None
-        self.n_samples = 0  # samples given to write() (rows of every scalar entity once sent; close() sends all)
-        self.n_strips = 0  # rows of blade/elastic_axis (likewise)
-        self.n_sent = 0  # samples sent to rerun so far
+        # samples given to write(), rows of blade/elastic_axis, samples sent to rerun so far (close() sends all)
+        self.n_samples = self.n_strips = self.n_sent = 0
 
     # --- Sink protocol ---
     def open(self, info) -> None:
         rr = _rr()
         self.info = info
-        self.n_samples = 0
-        self.n_strips = 0
-        self.n_sent = 0
-        self._psi0 = None
-        self._buf = []  # buffered batches: (the index of its first sample in the run, the SampleBatch)
-        self._buf_rows = 0
-        self._buf_t0 = None  # simulated time of the first buffered sample
-        self._buf_wall = 0.0  # wall time (monotonic) when it was buffered
+        self.n_samples = self.n_strips = self.n_sent = self._buf_rows = 0
+        self._psi0 = self._buf_t0 = None  # the first azimuth; the simulated time of the first buffered sample
+        self._buf, self._buf_wall = [], 0.0  # (the run's index of its first sample, a SampleBatch); when buffered
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
         bp = blueprint(self.display_scale, info.length + info.hub_offset, info.hub_height)
         sinks = []
@@ -144,11 +121,8 @@ class RerunSink:
         rec.set_sinks(*sinks, default_blueprint=bp)
         self.rec = rec
         rec.send_recording_name(info.scenario_name or "blade-sim run")
-        # geometry in the model's terms
         names = list(info.output_names)
-        self._entities = list(SCALAR_ENTITIES)
         self._cols = [names.index(o) for series in SCALAR_ENTITIES.values() for o, _ in series]
-        self._widths = [len(series) for series in SCALAR_ENTITIES.values()]
         self._axis, self._ends = info.axis(self.strip_points, self.display_scale), info.axis(2)
         self._static(info)
 
@@ -156,10 +130,9 @@ class RerunSink:
         """Buffer the batch; send the buffer when it is due (docs/recording.md, Batching)."""
         if self.rec is None:
             raise RuntimeError("RerunSink.write before open")
-        n = len(batch)
+        n, t = len(batch), batch.t
         if n == 0:
             return
-        t = batch.t
         if self._psi0 is None:
             self._psi0 = float(batch.psi[0])
         self._buf.append((self.n_samples, batch))  # the batch itself: its columns are taken at flush()
@@ -178,27 +151,23 @@ class RerunSink:
         buf, self._buf = self._buf, []
         self._buf_rows, self._buf_t0 = 0, None
 
-        def cat(arrays):
-            arrays = [np.asarray(x, dtype=float) for x in arrays]
+        def cat(key, cols=slice(None)):
+            arrays = [np.asarray(getattr(b, key), dtype=float)[..., cols] for _, b in buf]
             return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
 
-        t = cat(b.t for _, b in buf)
-        psi = cat(b.psi for _, b in buf)
-        scal = cat(np.asarray(b.outputs, dtype=float)[:, self._cols] for _, b in buf)
+        t, psi, scal = cat("t"), cat("psi"), cat("outputs", self._cols)
         # decimated 3D strips: global sample indices k with k % strip_every == 0
         sel = np.arange((-buf[0][0]) % self.strip_every, len(t), self.strip_every)
-        qs = cat(np.asarray(b.states, dtype=float) for _, b in buf)[sel]
-        ts, ps = t[sel], psi[sel]
+        ts, ps, qs = t[sel], psi[sel], cat("states")[sel]
         for a in range(0, len(t), _MAX_ROWS):
             self._send_scalars(t[a:a + _MAX_ROWS], psi[a:a + _MAX_ROWS], scal[a:a + _MAX_ROWS])
         for a in range(0, len(ts), _MAX_ROWS):
             self._send_strips(ts[a:a + _MAX_ROWS], ps[a:a + _MAX_ROWS], qs[a:a + _MAX_ROWS])
 
     def close(self) -> None:
-        """Send the buffer, flush and close the file (writing its footer) and the viewer connections
-        (``disconnect``, which flushes a file sink itself; a viewer's connection is flushed first, waiting at
-        most ``flush_timeout`` s). An unreachable viewer is warned about, not raised: close() also runs after
-        Ctrl-C and must not lose the run's result."""
+        """Send the buffer and close the file and the viewer connections (a viewer's waited for at most
+        ``flush_timeout`` s). An unreachable viewer is warned about, not raised: close() also runs after Ctrl-C
+        and must not lose the run's result."""
         if self.rec is None:
             return
         try:
@@ -215,62 +184,49 @@ class RerunSink:
     # --- internals ---
     def _static(self, info) -> None:
         rr = _rr()
-        rec = self.rec
-        rec.log("/", rr.ViewCoordinates.DLF, static=True, strict=True)
-        rec.log("scene/hub", rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.5 * info.hub_offset], colors=[[90, 90, 90]],
-                                         labels=["hub"]), static=True, strict=True)
-        rec.log("scene/tower", rr.LineStrips3D([[[0.0, 0.0, 0.0], [info.hub_height, 0.0, 0.0]]],
-                                               radii=[0.2], colors=[[110, 110, 110]], labels=["tower"]),
-                static=True, strict=True)
-        # the undeflected tip's circle: the rotor disc, seen whichever way the blade points
-        psi = np.linspace(0.0, 2.0 * math.pi, 97)
+        psi = np.linspace(0.0, 2.0 * math.pi, 97)  # the undeflected tip's circle: the rotor disc
         tip = info.axis(2).points(psi, np.zeros((len(psi), len(info.state_names))))[:, -1]
-        rec.log("scene/tip_path", rr.LineStrips3D([tip.astype(np.float32)], radii=[0.04], colors=[[120, 120, 120]]),
-                static=True, strict=True)
-        for e, series in SCALAR_ENTITIES.items():
-            rec.log(e, rr.SeriesLines(names=[label for _, label in series], colors=SERIES_COLORS[:len(series)],
-                                      widths=[1.5] * len(series)), static=True, strict=True)
-        rec.log("blade/elastic_axis", rr.LineStrips3D.from_fields(radii=[0.15], colors=[[230, 120, 20]],
-                                                                  labels=[f"elastic axis, deflections x"
-                                                                          f"{self.display_scale:g}"]),
-                static=True, strict=True)
-        rec.log("blade/undeformed", rr.LineStrips3D.from_fields(radii=[0.03], colors=[[120, 120, 200]]),
-                static=True, strict=True)
-        versions = "\n".join(f"- {k} {v}" for k, v in info.versions.items())
-        versions += f"\n- rerun-sdk {getattr(rr, '__version__', '?')}"
+        static = {
+            "/": rr.ViewCoordinates.DLF,
+            "scene/hub": rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.5 * info.hub_offset], colors=[[90, 90, 90]],
+                                     labels=["hub"]),
+            "scene/tower": rr.LineStrips3D([[[0.0, 0.0, 0.0], [info.hub_height, 0.0, 0.0]]], radii=[0.2],
+                                           colors=[[110, 110, 110]], labels=["tower"]),
+            "scene/tip_path": rr.LineStrips3D([tip.astype(np.float32)], radii=[0.04], colors=[[120, 120, 120]]),
+            **{e: rr.SeriesLines(names=[label for _, label in series], colors=SERIES_COLORS[:len(series)],
+                                 widths=[1.5] * len(series)) for e, series in SCALAR_ENTITIES.items()},
+            "blade/elastic_axis": rr.LineStrips3D.from_fields(radii=[0.15], colors=[[230, 120, 20]], labels=[
+                f"elastic axis, deflections x{self.display_scale:g}"]),
+            "blade/undeformed": rr.LineStrips3D.from_fields(radii=[0.03], colors=[[120, 120, 200]]),
+        }
+        versions = "\n".join(f"- {k} {v}" for k, v in {**info.versions, "rerun-sdk": rr.__version__}.items())
         head = (f"# {info.scenario_name}\n\nblade length {info.length:g} m, hub offset {info.hub_offset:g} m, "
                 f"precone {math.degrees(info.precone):g} deg, hub height {info.hub_height:g} m, "
                 f"Omega {info.Omega:g} rad/s, {info.n_modes} mode(s) per direction. 3D deflections drawn "
                 f"x{self.display_scale:g}, every {self.strip_every}th sample.\n\nVersions:\n{versions}\n\n"
                 f"## Scenario file\n\n```toml\n{info.scenario_text}\n```\n")
-        rec.log("info/scenario", rr.TextDocument(head, media_type=rr.MediaType.MARKDOWN), static=True, strict=True)
-        rec.log("info/blade", rr.TextDocument(info.blade_text or "(built-in blade: no file)"), static=True,
-                strict=True)
+        static["info/scenario"] = rr.TextDocument(head, media_type=rr.MediaType.MARKDOWN)
+        static["info/blade"] = rr.TextDocument(info.blade_text or "(built-in blade: no file)")
+        for entity, archetype in static.items():
+            self.rec.log(entity, archetype, static=True, strict=True)
 
     def _rev(self, psi):
         return np.floor((psi - self._psi0) / (2.0 * math.pi) + 1e-9).astype(np.int64)
 
     def _send_scalars(self, t, psi, scal) -> None:
-        """One send_columns per scalar entity: rows t, values scal[:, k]. The columns are built directly
-        (``rr.ComponentColumn`` of a ``ScalarBatch`` made from an arrow array, which rerun takes as it is; from a
-        numpy array it would convert the values again), not by ``Scalars.columns``."""
+        """One send_columns per scalar entity: rows t, values scal[:, k]; the columns built from arrow arrays,
+        which rerun takes as they are (from numpy arrays it would convert the values again)."""
         import pyarrow as pa
 
         rr = _rr()
-        rec = self.rec
         idx = [rr.TimeColumn("sim_time", duration=t), rr.TimeColumn("revolution", sequence=self._rev(psi))]
-        desc = rr.Scalars.descriptor_scalars()
-        m = len(t)
-        c0 = 0
-        for e, w in zip(self._entities, self._widths):
-            if w == 1:
-                col = rr.ComponentColumn(desc, rr.components.ScalarBatch(pa.array(np.ascontiguousarray(scal[:, c0]))))
-            else:  # w instances a row: one list of w scalars per row
-                col = rr.ComponentColumn(desc, rr.components.ScalarBatch(
-                    pa.array(np.ascontiguousarray(scal[:, c0:c0 + w]).reshape(-1))),
-                    lengths=np.full(m, w, dtype=np.int32))
+        desc, c0 = rr.Scalars.descriptor_scalars(), 0
+        for e, series in SCALAR_ENTITIES.items():  # w instances a row: one list of w scalars per row
+            w = len(series)
+            col = rr.ComponentColumn(desc, rr.components.ScalarBatch(pa.array(
+                np.ascontiguousarray(scal[:, c0:c0 + w]).reshape(-1))), lengths=np.full(len(t), w, dtype=np.int32))
             c0 += w
-            rec.send_columns(e, indexes=idx, columns=[col], strict=True)
+            self.rec.send_columns(e, indexes=idx, columns=[col], strict=True)
         self.n_sent += len(t)
 
     def _send_strips(self, ts, ps, q) -> None:
