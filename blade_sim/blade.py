@@ -1,34 +1,10 @@
-"""The blade definition: spanwise structural and aerodynamic properties, and its TOML file.
+"""The blade definition: spanwise structural and aerodynamic properties, and its TOML file (a ``[blade]`` table
+and either ``[stations]`` arrays from root to tip or ``[uniform]`` scalars; SI units; the keys, their units and
+meaning: docs/blade.md). Between stations every property is interpolated linearly.
 
-A blade file (TOML, SI units, angles in degrees where the key says ``_deg``) has a ``[blade]`` table and either a
-``[stations]`` table of spanwise arrays or a ``[uniform]`` table of scalars (the short form)::
-
-    [blade]
-    name = "example"
-    hub_offset = 1.2      # e1, m: blade root from the shaft axis
-    precone_deg = 0.0     # beta_p, deg: precone of the feathering axis (downwind positive)
-
-    [stations]            # root (r = 0) to tip (r = l), strictly increasing
-    r         = [0.0, 10.0]          # m, along the undeformed elastic axis from the root
-    mass      = [60.0, 30.0]         # kg/m
-    EI_flap   = [8e7, 1e7]           # N m^2, out of plane at zero pitch (the paper's EI3)
-    EI_lag    = [3e8, 5e7]           # N m^2, in plane at zero pitch (the paper's EI2)
-    GJ        = [2e7, 4e6]           # N m^2
-    k_m       = [0.3, 0.3]           # m, polar mass radius of gyration of the section
-    chord     = [1.5, 0.6]           # m
-    twist_deg = [10.0, 0.0]          # deg, built-in twist theta_G0 (positive raises the angle of attack)
-    # optional, zero when absent:
-    k_m1      = [0.0, 0.0]           # m, mass radius of gyration about the chord line (thin plate: 0)
-    x_A       = [0.0, 0.0]           # m, aerodynamic centre ahead of the elastic axis
-    x_II      = [0.0, 0.0]           # m, tension centre ahead of the elastic axis: must be 0 (see below)
-
-Between stations every property is interpolated linearly. The short form ``[uniform]`` takes ``length`` (m) and the
-same keys as scalars.
-
-``x_II`` must be zero everywhere (the paper's value): the equations of motion (``blade_sim.model.kernel``) have no
-tension-centre offset terms (Eqs. 2, 3 and 5), so a nonzero value is refused, an InputError naming the file and
-``stations.x_II[k]`` (or ``uniform.x_II``) for a file, a ValueError for a Blade built in code. The field is kept
-so that files stating ``x_II = 0`` read, and the moment-curvature root moments keep the paper's formula with it.
+``x_II`` (the tension-centre offset) must be zero everywhere, the paper's value: the equations of motion
+(``blade_sim.model.kernel``) have no tension-centre terms (Eqs. 2, 3 and 5), so a nonzero value is refused (an
+InputError naming the file and key, a ValueError for a Blade built in code).
 """
 
 from __future__ import annotations

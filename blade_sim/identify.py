@@ -6,25 +6,10 @@ x - x_p obeys the homogeneous one). Responses from runs started at different per
 rig) give M by least squares over all consecutive sample pairs, and its eigenvalues are the Floquet multipliers,
 without a model of A(t).
 
-Which multipliers the data determine. A mode whose multiplier is tiny has decayed below the data's resolution
-one sample later, and a mode the runs never excite is not seen at all; either multiplier is then set by roundoff
-and noise, not by the system. The criterion here is the standard error of each identified multiplier, from
-first-order perturbation of the least-squares fit and of the eigenvalue:
-
-    se_j = sqrt(sum_r |w_jr|^2 sigma_r^2) * sqrt(sum_i |(V^T z_j)_i|^2 / s_i^2) / |w_j^H v_j|,
-
-with v_j, w_j the right and left eigenvectors of M (the condition number of the eigenvalue enters through
-|w_j^H v_j|), z_j = v_j (padded with 0 for the offset column when forced) divided by the regressors' column
-scales, s_i, V the singular values and right singular vectors of the column-equilibrated regression matrix, and
-sigma_r the noise level of state r: the rms residual of the fit (per degree of freedom of the fit), but at least
-the data's resolution, ``resolution`` times the state's full scale max_k |x_{k,r}| over all samples (eps for
-exact float64 data: a channel resolves values relative to the largest it records, so a mode that has decayed to
-|Lambda| of its initial size one period later is below the resolution once |Lambda| ~ resolution).
-Directions cut off as rank deficient (s_i <= rcond s_max) are not determined by the data: an eigenvector with
-more than sqrt(eps) of its (scaled) length in them gets se = inf; roundoff-level parts count with
-s_i = rcond s_max. A multiplier is identifiable when se_j <= rel_tol |Lambda_j| (default 1e-3: Lambda known to
-0.1 %, zeta to 1e-3 / T). The criterion is invariant under rescaling of the states (units) and improves with
-more and longer runs, as the information does.
+Which multipliers the data determine: a mode that has decayed below the data's resolution one sample later, or
+that no run excites, is set by roundoff and noise. A multiplier counts as identified when its standard error (from
+first-order perturbation of the least-squares fit and of the eigenvalue) is at most ``rel_tol`` |Lambda|; the
+criterion, its noise model and why it is invariant under the states' units: docs/identify.md.
 """
 
 from __future__ import annotations

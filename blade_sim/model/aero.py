@@ -18,32 +18,11 @@ Ordering (the paper's scheme): the elastic twist phi enters linearly only, "all 
 dropped": S = S(U_T, U_P) + phi C0 and C = C(U_T, U_P) - phi S0 with the rigid-blade C0, S0. With U_T, U_P linear in
 the elastic state, the loads are then exact quadratic polynomials in it.
 
-The linear-lift range: the model has no stall; ``ALPHA_LINEAR`` is the bound past which callers warn.
-
-Beyond the paper (``ModelOptions.pitch_rate_terms``, default off): ``pitch_rate_loads``, the quasi-steady pitch-rate
-and noncirculatory (apparent-mass) loads of Theodorsen's theory (NACA Rep. 496, 1935) with C(k) = 1, the quasi-steady
-form (Greenberg's, NACA TN 1326, 1947, in a steady free stream). The elastic axis (EA) within the chord comes from
-the blade's data: chord 2b and x_A at each station, the aerodynamic centre (AC) at the quarter chord and x_A ahead of
-the EA, so the EA lies b/2 + x_A behind the leading edge and Theodorsen's a = x_A/b - 1/2 (EA aft of mid-chord by a
-b); the three-quarter-chord point is b (1/2 - a) = b - x_A behind the EA, the mid-chord b/2 - x_A. A nose-up pitch
-rate phi_dot (rad/s, about e_x) moves a point d behind the EA against the chord normal n = (-sin theta, cos theta)
-(in e_y, e_z): the air's velocity relative to it gains d phi_dot along n (S += d phi_dot), C is unchanged. With h_dd
-the section's acceleration along -n (Theodorsen's h downward: h_dd = v_dd sin(theta) - w_dd cos(theta)) and U the
-chordwise speed C0 of the rigid blade:
-    circulatory lift, the normal velocity taken at the three-quarter chord: S -> S + (b - x_A) phi_dot, i.e.
-        p_y += kL U_P0 (b - x_A) phi_dot,  p_z += -kL U_T0 (b - x_A) phi_dot,  q_x += kL x_A C0 (b - x_A) phi_dot;
-    noncirculatory normal force (along n, at mid-chord): N = pi rho b^2 (h_dd + C0 phi_dot - a b phi_dd),
-        p_y += -sin(theta) N, p_z += cos(theta) N;
-    noncirculatory moment about the EA (pitch damping and apparent inertia):
-        q_x += pi rho b^2 (a b h_dd - C0 (b - x_A) phi_dot - b^2 (1/8 + a^2) phi_dd).
-At theta = 0 in uniform flow (U_T0 = -U, U_P0 = 0, S = h_dot + U alpha) these are Theodorsen's quasi-steady L and
-M_EA with the model's lift slope a in the circulatory part (kL = rho a b; 2 pi rho b for a = 2 pi) and potential
-flow's pi rho b^2 in the noncirculatory one (tested against the closed form). Like phi, phi_dot and phi_dd enter
-linearly only, with the rigid blade's U_T0, U_P0, C0 as coefficients (the paper's ordering: products of the elastic
-twist with any DOF dropped); so do h_dd and the bending part of the rate of change of S (its terms other than the
-accelerations, e.g. Omega sin(bp) w_dot, are of order b/r against the circulatory loads of the same velocities and
-dropped, as is the rate of change of the rigid blade's S0 with the wind: the model has no unsteady wind
-aerodynamics). The pitch rate is the elastic twist rate only (``blade_sim.model.kinematics.pitch_rate``).
+Beyond the paper (``ModelOptions.pitch_rate_terms``, default off): ``pitch_rate_loads``, the quasi-steady
+pitch-rate and noncirculatory (apparent-mass) loads of Theodorsen's theory (NACA Rep. 496, 1935) with C(k) = 1
+(Greenberg's quasi-steady form, NACA TN 1326, 1947), linear in the elastic twist rate and acceleration with the
+rigid blade's velocities as coefficients, as the paper orders phi. Their derivation, the chord geometry (Theodorsen's
+a = x_A/b - 1/2) and what is dropped: docs/aerodynamics.md.
 """
 
 from __future__ import annotations
@@ -57,7 +36,8 @@ from .jit import kernel, plain
 __all__ = ["strip", "strip_rigid", "strip_with", "strip_loads", "pitch_rate_loads", "angle_of_attack", "ALPHA_LINEAR"]
 
 # NACA 230xx sections (Mod-0) stall near 14-16 deg at full-scale Reynolds numbers (Abbott & von Doenhoff,
-# "Theory of Wing Sections", 1959, app. IV); lift is close to linear below about 10 deg. We warn beyond 10 deg.
+# "Theory of Wing Sections", 1959, app. IV); lift is close to linear below about 10 deg.
+# The model has no stall: callers warn beyond 10 deg.
 ALPHA_LINEAR = math.radians(10.0)
 
 
