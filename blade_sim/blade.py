@@ -1,6 +1,6 @@
 """The blade definition: spanwise structural and aerodynamic properties, and its TOML file (a ``[blade]`` table
 and either ``[stations]`` arrays from root to tip or ``[uniform]`` scalars; SI units; the keys, their units and
-meaning: docs/blade.md). Between stations every property is interpolated linearly.
+meaning: docs/scenario.md, "Blade file"). Between stations every property is interpolated linearly.
 
 ``x_II`` (the tension-centre offset) must be zero everywhere, the paper's value: the equations of motion
 (``blade_sim.model.kernel``) have no tension-centre terms (Eqs. 2, 3 and 5), so a nonzero value is refused (an
