@@ -11,6 +11,7 @@ import json
 import math
 import shutil
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError, NumericalError
@@ -154,36 +155,15 @@ def _trimmed(args, sc):
 
 
 def cmd_stability(args) -> int:
-
     from .scenario import load_scenario
 
     sc = load_scenario(args.scenario)
+    if (args.out or args.plot) and not args.sweep:
+        raise InputError(sc.source, "--out" if args.out else "--plot", "writes a sweep's table or figure: give --sweep")
+    if args.sweep:
+        return _stability_sweep(args, sc)
     if sc.tower is not None:  # the rotor on its tower as one periodic system
         return _stability_rotor(args, sc)
-    if args.sweep:
-        from .sweep import parse_sweep, sweep
-
-        name, values = parse_sweep(args.sweep)
-        res = sweep(args.scenario, name, values, trimmed=args.trimmed, linearized=not args.linear_only)
-        if args.out:
-            res.save_csv(args.out)
-        if args.plot:
-            from .plotting import plot_sweep
-
-            plot_sweep(res, args.plot)
-        if args.json:
-            print(json.dumps({"parameter": name, "trimmed": args.trimmed, "points": res.public_rows()}))
-            return 0
-        labels = res.labels()
-        print(f"{sc.name}: sweep of {name} ({'trimmed to constant power' if args.trimmed else 'theta_GS as given'});"
-              " zeta in units of Omega, linear / linearized")
-        print(f"{name:>18s} {'theta_GS':>9s} " + " ".join(f"{lab:>19s}" for lab in labels))
-        for r in res.public_rows():
-            zl, zn = r.get("zeta_linear", {}), r.get("zeta_linearized", {})
-            cells = " ".join(f"{zl.get(lab, float('nan')):9.5f}/{zn.get(lab, float('nan')):9.5f}" for lab in labels)
-            print(f"{r['value']:18.6g} {r['theta_GS_deg']:9.3f} {cells}" + ("  " + "; ".join(r["notes"]) if r["notes"]
-                                                                            else ""))
-        return 0
     from .model import build_model
     from .operating import lift_range, operating_point
     from .stability import stability
@@ -218,6 +198,120 @@ def cmd_stability(args) -> int:
     return 0
 
 
+@contextmanager
+def _written(path, option: str):
+    """The temporary name (NAME.part) to write ``path`` under, renamed into place when the block ends normally and
+    removed when it does not (``RunFiles``)."""
+    p = Path(path)
+    with RunFiles(p.parent, p.name, option) as files:
+        part = files.part(p.name)
+        try:
+            yield part
+        except BaseException:
+            part.unlink(missing_ok=True)
+            raise
+        files.commit()
+
+
+def _stability_sweep(args, sc) -> int:
+    """``cmd_stability --sweep``: the isolated blade, or the rotor on its tower (``blade_sim.sweep``)."""
+    from .sweep import parse_sweep, sweep
+
+    name, values = parse_sweep(args.sweep)
+    res = sweep(args.scenario, name, values, trimmed=args.trimmed, linearized=not args.linear_only,
+                workers=args.workers)
+    if args.out:
+        with _written(args.out, "--out") as part:
+            res.save_csv(part)
+    if args.plot:
+        from .plotting import plot_sweep
+
+        with _written(args.plot, "--plot") as part:
+            plot_sweep(res, part)
+    if args.json:
+        print(json.dumps({"parameter": name, "trimmed": args.trimmed, "points": res.public_rows()}))
+        return 0
+    labels = res.labels()
+    what = "the rotor on its tower" if sc.tower is not None else "the isolated blade"
+    trim = "trimmed to constant power" if args.trimmed else "theta_GS as given"
+    print(f"{sc.name}: sweep of {name}, {what} ({trim}); zeta in units of Omega, linear / linearized")
+    print(f"{name:>18s} {'theta_GS':>9s} " + " ".join(f"{lab:>19s}" for lab in labels))
+    for r in res.public_rows():
+        zl, zn = r.get("zeta_linear", {}), r.get("zeta_linearized", {})
+        cells = " ".join(f"{zl.get(lab, float('nan')):9.5f}/{zn.get(lab, float('nan')):9.5f}" for lab in labels)
+        print(f"{r['value']:18.6g} {r['theta_GS_deg']:9.3f} {cells}" + ("  " + "; ".join(r["notes"]) if r["notes"]
+                                                                        else ""))
+    return 0
+
+
+def cmd_campbell(args) -> int:
+    """``blade-sim campbell``: campbell.csv and campbell.png in the --out folder (``blade_sim.campbell``)."""
+    import numpy as np
+
+    from .campbell import campbell, write_csv
+    from .plotting import plot_campbell
+    from .scenario import load_scenario
+    from .sweep import parse_sweep
+
+    sc = load_scenario(args.scenario)
+    name, values = parse_sweep(args.sweep, min_count=2)
+    with RunFiles(args.out, "campbell", "--out") as files:  # the folder checked (and locked) before the work
+        c = campbell(args.scenario, name, values, trimmed=args.trimmed, linearized=not args.linear_only,
+                     workers=args.workers)
+        parts = [files.part("campbell.csv"), files.part("campbell.png")]
+        try:
+            write_csv(c, parts[0])
+            plot_campbell(c, parts[1], damping=args.damping, max_hz=args.max_hz, harmonics=args.harmonics)
+        except BaseException:
+            for part in parts:
+                part.unlink(missing_ok=True)
+            raise
+        written = files.commit()
+    kind = "linearized" if "linearized" in c.kinds else "linear"
+    crossings = c.crossings(kind, args.harmonics)
+    if args.json:
+        def cells(a):
+            return [None if not math.isfinite(v) else float(v) for v in a]
+
+        tables = {k: {q: {lab: cells(t[:, m]) for m, lab in enumerate(c.labels)} for q, t in
+                      (("f_hz", c.hz(k)), ("f_per_rev", c.per_rev[k]), ("zeta", c.zeta[k]),
+                       ("damping_ratio", c.damping_ratio(k)))} for k in c.kinds}
+        print(json.dumps({"scenario": c.scenario, "system": c.system, "parameter": name, "trimmed": c.trimmed,
+                          "values": cells(c.values), "speed_rpm": cells(c.speed_rpm), "labels": list(c.labels),
+                          **tables, "crossings": [{"label": lab, "harmonic": n, "value": v}
+                                                  for lab, n, v in crossings],
+                          "files": [str(f) for f in written]}))
+        return 0
+    what = "the rotor on its tower" if c.system == "rotor-tower" else "the isolated blade"
+    print(f"{c.scenario}: Campbell diagram of {what} along {name}, {len(values)} points from {values[0]:g} to "
+          f"{values[-1]:g} ({'trimmed to constant power' if c.trimmed else 'theta_GS as given'}; {kind})")
+    hz, dr = c.hz(kind), c.damping_ratio(kind)
+    print(f"{'mode':18s} {'f (Hz)':>17s} {'damping ratio':>17s}")
+    for m, lab in enumerate(c.labels):
+        f, d = hz[:, m], dr[:, m]
+        if np.any(np.isfinite(f)):
+            print(f"{lab:18s} {np.nanmin(f):8.4f}..{np.nanmax(f):<8.4f}{np.nanmin(d):8.4f}..{np.nanmax(d):<8.4f}")
+    for lab, n, v in crossings:
+        print(f"{lab} crosses {n}P at {name} = {v:.4g}")
+    if name == "speed_rpm" and "V0" not in _operating_keys(sc):
+        print("note: the scenario gives V0_over_tip_speed: the wind speed changes with the rotor speed (give V0 "
+              "for a constant one)")
+    noted = [r for r in c.sweep.rows if r["notes"]]
+    if noted:
+        print(f"note: {len(noted)} of {len(values)} points have notes (the notes column of campbell.csv), e.g. "
+              f"{name} = {noted[0]['value']:g}: {noted[0]['notes'][0]}")
+    for f in written:
+        print(f"wrote {f}")
+    return 0
+
+
+def _operating_keys(sc) -> set:
+    import tomllib
+
+    op = tomllib.loads(sc.text).get("operating", {})
+    return set(op) if isinstance(op, dict) else set()
+
+
 def _stability_rotor(args, sc) -> int:
     """``cmd_stability`` of a scenario with a ``[tower]`` table (``blade_sim.rotor``)."""
     import warnings
@@ -225,9 +319,6 @@ def _stability_rotor(args, sc) -> int:
     from .operating import lift_range
     from .rotor import report_lines, rotor_of_scenario, rotor_stability
 
-    if args.sweep or args.out or args.plot:
-        raise InputError(sc.source, "tower", "--sweep, --out and --plot analyse the isolated blade: not yet for a "
-                         "scenario with a [tower] table")
     sc, trim_note = _trimmed(args, sc)
     system = rotor_of_scenario(sc)
     with warnings.catch_warnings():
@@ -411,9 +502,29 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--trimmed", action="store_true", help="trim theta_GS to constant power (133 kW) at each point")
     st.add_argument("--linear-only", action="store_true", help="skip the linearized (nonlinear) system")
     st.add_argument("--json", action="store_true", help="print the results as JSON")
-    st.add_argument("--out", metavar="CSV", type=out_file, help="write the sweep table")
-    st.add_argument("--plot", metavar="PNG", type=out_file, help="plot the sweep")
+    st.add_argument("--out", metavar="CSV", type=out_file, help="write the sweep table (with --sweep)")
+    st.add_argument("--plot", metavar="PNG", type=out_file, help="plot the sweep (with --sweep)")
+    st.add_argument("--workers", type=_positive_int, default=None,
+                    help="processes for a sweep (default: all cores when it pays; 1: this process only)")
     st.set_defaults(func=cmd_stability)
+    c = sub.add_parser("campbell", help="Campbell diagram: frequencies and damping of every mode along a sweep, with "
+                       "the harmonics nP (campbell.csv, campbell.png)")
+    c.add_argument("scenario", help="scenario file (TOML); with a [tower] table the rotor on its tower")
+    c.add_argument("--sweep", required=True, metavar="NAME=START:STOP:COUNT",
+                   help="the swept scenario parameter (scenario units, e.g. speed_rpm=20:60:21), COUNT >= 2")
+    c.add_argument("--out", required=True, metavar="DIR", type=out_dir, help="folder for campbell.csv and .png")
+    c.add_argument("--trimmed", action="store_true", help="trim theta_GS to constant power (133 kW) at each point")
+    c.add_argument("--linear-only", action="store_true", help="skip the linearized (nonlinear) system")
+    c.add_argument("--json", action="store_true", help="print the table as JSON")
+    c.add_argument("--workers", type=_positive_int, default=None,
+                   help="processes (default: all cores when it pays; 1: this process only)")
+    c.add_argument("--damping", choices=("ratio", "zeta"), default="ratio",
+                   help="the figure's damping: the ratio -zeta/|lambda| (default) or zeta in units of Omega")
+    c.add_argument("--max-hz", type=_number(float, 0.0, 1e4, open_lo=True), default=None,
+                   help="top of the figure's frequency axis, Hz (default: above the highest mode)")
+    c.add_argument("--harmonics", type=_number(int, 1, 100), default=8,
+                   help="draw 1P .. NP and report the modes' crossings with them, N in [1, 100] (8)")
+    c.set_defaults(func=cmd_campbell)
     pa = sub.add_parser("paper", help="reproduce the paper's Figs. 4-10 and its conclusions (PNG, CSV, report.md)")
     pa.add_argument("--out", required=True, metavar="DIR", type=out_dir, help="output folder")
     pa.add_argument("--quick", action="store_true", help="every other wind speed (for a fast look)")

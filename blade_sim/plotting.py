@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_modes"]
+__all__ = ["plot_modes", "plot_sweep", "plot_campbell"]
 
 
 def _pyplot():
@@ -114,7 +114,69 @@ def plot_sweep(res, path: str | Path, title: str | None = None) -> Path:
     fig.suptitle(title or f"Floquet exponents along {res.name}" + (" (trimmed)" if res.trimmed else ""))
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")  # PNG whatever the name ends with (a .part file being written)
+    plt.close(fig)
+    return path
+
+
+def plot_campbell(c, path: str | Path, damping: str = "ratio", max_hz: float | None = None, harmonics: int = 8,
+                  title: str | None = None) -> Path:
+    """A Campbell diagram (``blade_sim.campbell.Campbell``) as a PNG: frequency (Hz) of every mode against the swept
+    value with the harmonics 1P .. ``harmonics``P (nP = n Omega / (2 pi)), and below it the damping, ``damping``
+    "ratio" (-zeta / |lambda|) or "zeta" (units of Omega); linearized solid, linear dashed. max_hz: the frequency
+    axis' top (default: above the highest mode and harmonic)."""
+    plt = _pyplot()
+    from matplotlib.lines import Line2D
+
+    x = c.values
+    fig, (af, ad) = plt.subplots(2, 1, figsize=(10, 9), sharex=True, gridspec_kw={"height_ratios": (3, 2)})
+    cmap = plt.get_cmap("tab10" if len(c.labels) <= 10 else "tab20")
+    styles = {"linearized": ("-", "o"), "linear": ("--", None)}
+    kinds = sorted(c.kinds, key=lambda k: k != "linearized")  # the linearized system first, when computed
+    rev = c.rev_hz()
+    f_top = max_hz
+    if f_top is None:
+        f_all = np.concatenate([c.hz(k).ravel() for k in kinds] + [harmonics * rev])
+        f_top = 1.08 * float(np.nanmax(f_all, initial=0.0)) if np.any(np.isfinite(f_all)) else 1.0
+    for n in range(1, harmonics + 1):
+        y = n * rev
+        af.plot(x, y, color="0.55", lw=0.8, zorder=1)
+        above = np.nonzero(y > f_top)[0]
+        if not above.size:  # the label at the right end, else where the line leaves the top
+            af.annotate(f"{n}P", (x[-1], y[-1]), xytext=(3, 0), textcoords="offset points", fontsize=8,
+                        color="0.35", va="center", annotation_clip=False)
+        elif above[0] > 0:
+            k = above[0]
+            xt = x[k - 1] + (x[k] - x[k - 1]) * (f_top - y[k - 1]) / (y[k] - y[k - 1])
+            af.annotate(f"{n}P", (xt, f_top), xytext=(0, 2), textcoords="offset points", fontsize=8,
+                        color="0.35", ha="center", va="bottom", annotation_clip=False)
+    for m in range(len(c.labels)):
+        col = cmap(m % cmap.N)
+        for k in kinds:
+            ls, mk = styles[k]
+            af.plot(x, c.hz(k)[:, m], ls=ls, marker=mk, ms=3, color=col, lw=1.6 if ls == "-" else 1.1, zorder=3)
+            d = c.damping_ratio(k)[:, m] if damping == "ratio" else c.zeta[k][:, m]
+            ad.plot(x, d, ls=ls, marker=mk, ms=3, color=col, lw=1.6 if ls == "-" else 1.1)
+    af.set_ylim(0.0, f_top)
+    af.set_ylabel("frequency (Hz)")
+    ad.axhline(0.0, color="0.4", lw=0.8)
+    ad.set_ylabel("damping ratio -zeta / |lambda| (> 0 damped)" if damping == "ratio"
+                  else "zeta, units of Omega (< 0 damped)")
+    ad.set_xlabel(c.name)
+    for ax in (af, ad):
+        ax.grid(alpha=0.3)
+        ax.set_xlim(x.min(), x.max())
+    handles = [Line2D([], [], color=cmap(m % cmap.N), lw=2, label=lab) for m, lab in enumerate(c.labels)]
+    handles += [Line2D([], [], color="k", ls=styles[k][0], marker=styles[k][1], ms=3,
+                       label="linearized ('nonlinear')" if k == "linearized" else "linear") for k in kinds]
+    handles.append(Line2D([], [], color="0.55", lw=0.8, label="nP = n Omega / (2 pi)"))
+    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.99, 0.5), fontsize=9, frameon=False)
+    system = "rotor on its tower" if c.system == "rotor-tower" else "isolated blade"
+    fig.suptitle(title or f"{c.scenario}: Campbell diagram along {c.name}, {system}"
+                 + (" (trimmed)" if c.trimmed else ""))
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110, format="png", bbox_inches="tight")
     plt.close(fig)
     return path
 

@@ -2,8 +2,9 @@
 
 A sweep sets one scenario key at each value (the scenario file is re-validated with it, so a bad value gives the
 usual one-line error), optionally trims theta_GS to constant power (``blade_sim.trim``), and computes the linear and
-linearized Floquet exponents (``blade_sim.stability``). Points run on a ``concurrent.futures`` executor: a process
-pool over the machine's cores by default, or any other, e.g. a ``dask.distributed`` client's
+linearized Floquet exponents: of the isolated blade (``blade_sim.stability``), or of the rotor on its tower
+(``blade_sim.rotor``) when the scenario has a ``[tower]`` table. Points run on a ``concurrent.futures`` executor:
+a process pool over the machine's cores by default, or any other, e.g. a ``dask.distributed`` client's
 ``client.get_executor()`` for a cluster. Each point is a pure function of (scenario text, name, value), so the
 results do not depend on where they ran.
 
@@ -119,7 +120,8 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
 
     sc = _scenario if _scenario is not None else scenario_with(text, source, name, float(value))
     row = {"value": float(value), "V0_over_tip_speed": sc.inputs.V0 / sc.turbine.tip_speed,
-           "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "trim": "untrimmed", "notes": []}
+           "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "speed_rpm": sc.turbine.Omega * 30.0 / math.pi,
+           "system": "blade" if sc.tower is None else "rotor-tower", "trim": "untrimmed", "notes": []}
     key = _model_key(sc) if _models is not None else None
     if trimmed:
         rotor = None
@@ -146,7 +148,12 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            st = stability(model, inputs, linearized=linearized, n_steps=n_steps)
+            if sc.tower is None:
+                st = stability(model, inputs, linearized=linearized, n_steps=n_steps)
+            else:  # the rotor on its tower, its blades of the (cached) model
+                from .rotor import rotor_of_scenario, rotor_stability
+
+                st = rotor_stability(rotor_of_scenario(sc, model), linearized=linearized, n_steps=n_steps)
         except NumericalError as e:
             row["notes"].append(str(e))
             return row
@@ -236,35 +243,46 @@ class SweepResult:
 MAX_POINTS = 10000  # points of one sweep: hours of Floquet analyses at most
 
 
-def parse_sweep(spec: str) -> tuple[str, np.ndarray]:
-    """NAME=START:STOP:COUNT -> (name, values)."""
+def parse_sweep(spec: str, min_count: int = 1) -> tuple[str, np.ndarray]:
+    """NAME=START:STOP:COUNT -> (name, values); COUNT at least ``min_count``."""
     try:
         name, rng = spec.split("=", 1)
         a, b, n = rng.split(":")
         start, stop, count = float(a), float(b), int(n)
     except ValueError:
         raise InputError("--sweep", spec, "must be NAME=START:STOP:COUNT, e.g. V0_over_tip_speed=0.05:0.4:8") from None
-    if not (1 <= count <= MAX_POINTS) or not (math.isfinite(start) and math.isfinite(stop)):
-        raise InputError("--sweep", spec, f"COUNT must lie in [1, {MAX_POINTS}] and START, STOP be finite")
-    _locate(name.strip())
+    if not (min_count <= count <= MAX_POINTS) or not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputError("--sweep", spec, f"COUNT must lie in [{min_count}, {MAX_POINTS}] and START, STOP be finite")
+    try:
+        _locate(name.strip())
+    except InputError as e:
+        raise InputError("--sweep", spec, e.rule) from None
     return name.strip(), np.linspace(start, stop, count)
 
 
 def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized: bool = True,
           executor: cf.Executor | None = None, progress: bool = True, n_steps: int | None = None,
-          chunk: int | None = None) -> SweepResult:
-    """Stability at each value of ``name`` (scenario units) for the scenario file at ``scenario_path``.
+          chunk: int | None = None, workers: int | None = None) -> SweepResult:
+    """Stability at each value of ``name`` (scenario units) for the scenario file at ``scenario_path``: of the
+    isolated blade, or of the rotor on its tower when the scenario has a ``[tower]`` table.
 
     executor: any ``concurrent.futures`` executor; the points go to it in chunks (``analyze_points``: a chunk
     shares its model), ``chunk`` points each (default: the points split evenly, four chunks per worker of a
-    process pool, one point per task otherwise). None: the first two points run here, timed; when the rest would take
-    longer than twice a process pool's start-up (``POOL_STARTUP_FORK`` where workers are forked, ``POOL_STARTUP``
-    where they are spawned), they run on a process pool over the machine's cores in chunks of about 50 ms of work,
-    otherwise here too.
-    n_steps: Magnus steps per revolution (``blade_sim.stability``)."""
+    process pool, one point per task otherwise). None: the first points run here, timed (the second, or the first
+    alone where workers are forked: its time, an upper bound, already says whether a pool pays); when the rest would
+    take longer than twice a process pool's start-up (``POOL_STARTUP_FORK`` where workers are forked,
+    ``POOL_STARTUP`` where they are spawned), they run on a process pool of ``workers`` processes (None: the
+    machine's cores; 1: all here) in chunks of about 50 ms of work, otherwise here too. An exception (Ctrl-C's
+    KeyboardInterrupt) cancels the points not started.
+    n_steps: Magnus steps per revolution (``blade_sim.stability``, ``blade_sim.rotor``); progress: a bar on stderr
+    when it is a terminal."""
+    import multiprocessing
+
     parsed, text = read_toml(scenario_path)
     source = str(scenario_path)
     values = [float(v) for v in np.atleast_1d(values)]
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError("sweep", "workers", f"must be an integer >= 1, got {workers!r}")
     # validate every point before starting workers: bad values fail at once, with their name
     scenarios = [scenario_with(text, source, name, v, parsed) for v in values]
     rows: list = [None] * len(values)
@@ -281,19 +299,23 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
     todo = list(range(len(values)))
     own = executor is None
     models = _cache()
-    if own:  # the first two points here; the second's time (with the first's model when shared) sets the plan
-        per_point = 0.0
+    if own:  # the first points here; their time (with the first's model when shared) sets the plan
+        cores = workers or os.cpu_count() or 1
+        fork = multiprocessing.get_start_method() == "fork"
+        startup = POOL_STARTUP_FORK if fork else POOL_STARTUP
+        per_point, done = 0.0, 0
         for i in todo[:2]:
             t = time.perf_counter()
             rows[i] = analyze_point(text, source, name, values[i], trimmed, linearized, n_steps, _models=models,
                                     _scenario=scenarios[i])
             per_point = time.perf_counter() - t
+            done += 1
             tick(1)
-        todo = todo[2:]
-        n_workers = min(len(todo), os.cpu_count() or 1)
-        import multiprocessing
-
-        startup = POOL_STARTUP_FORK if multiprocessing.get_start_method() == "fork" else POOL_STARTUP
+            rest = len(values) - done
+            if fork and min(rest, cores) > 1 and per_point * rest > 2.0 * startup:
+                break
+        todo = todo[done:]
+        n_workers = min(len(todo), cores)
         if n_workers > 1 and per_point * len(todo) > 2.0 * startup:
             executor = cf.ProcessPoolExecutor(max_workers=n_workers)
             # tasks of about 50 ms (the progress bar moves; a worker keeps its models from task to task), as many
@@ -308,24 +330,31 @@ def sweep(scenario_path, name: str, values, *, trimmed: bool = False, linearized
                                         _scenario=scenarios[i])
                 tick(1)
             todo = []
+    finished = False
     try:
         if todo:
             if chunk is None:
-                workers = getattr(executor, "_max_workers", None)
-                chunk = max(1, math.ceil(len(todo) / (4 * workers))) if workers else 1
+                n = getattr(executor, "_max_workers", None)
+                chunk = max(1, math.ceil(len(todo) / (4 * n))) if n else 1
             parts = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
             futs = {executor.submit(analyze_points, text, source, name, [values[i] for i in part], trimmed,
                                     linearized, n_steps, *(([scenarios[i] for i in part],) if own else ())): part
                     for part in parts}
-            for f in cf.as_completed(futs):
-                for i, r in zip(futs[f], f.result()):
-                    rows[i] = r
-                tick(len(futs[f]))
+            try:
+                for f in cf.as_completed(futs):
+                    for i, r in zip(futs[f], f.result()):
+                        rows[i] = r
+                    tick(len(futs[f]))
+            except BaseException:
+                for f in futs:
+                    f.cancel()
+                raise
+        finished = True
+    finally:
         if show:
             sys.stderr.write("\n")
-    finally:
         if own:
-            executor.shutdown()
+            executor.shutdown(wait=finished, cancel_futures=not finished)
     for r in rows:
         for n in r["notes"]:
             if n.startswith("near a per-rev crossing"):
