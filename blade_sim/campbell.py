@@ -110,15 +110,47 @@ def _branches(res: SweepResult, labels, kind: str):
     return f, z
 
 
+ALIAS_COST = 0.05  # per point and per rev moved off the point's own resolution, against 1 per rev of a jump
+
+
+def continuous(per_rev: np.ndarray, rev_hz: np.ndarray, shifts: int = 3) -> np.ndarray:
+    """One mode's frequencies per rev along the sweep made continuous in Hz: at each point |omega| + n, n integer
+    in [-shifts, shifts] (the multiplier's own ambiguity), the path that minimizes the jumps between neighbours
+    (in revs) plus ``ALIAS_COST`` per rev that a point is moved off its own resolution (dynamic programming). A
+    hint halfway between two aliases resolves a strongly coupled mode 1/rev off over a stretch of points; the
+    majority of the points and continuity settle it. nan points are skipped."""
+    out = np.array(per_rev, dtype=float)
+    ok = np.nonzero(np.isfinite(out))[0]
+    if ok.size < 2:
+        return out
+    n = np.arange(-shifts, shifts + 1)
+    cand = np.abs(out[ok][:, None] + n[None, :])  # (P, S) candidates per rev
+    hz = cand * rev_hz[ok][:, None]
+    own = ALIAS_COST * np.abs(n)
+    cost = own.astype(float)
+    back = np.zeros((ok.size, n.size), dtype=int)
+    for p in range(1, ok.size):
+        r = 0.5 * (rev_hz[ok[p]] + rev_hz[ok[p - 1]])
+        step = cost[:, None] + np.abs(hz[p][None, :] - hz[p - 1][:, None]) / r  # (from, to)
+        back[p] = np.argmin(step, axis=0)
+        cost = step[back[p], np.arange(n.size)] + own
+    j = int(np.argmin(cost))
+    for p in range(ok.size - 1, -1, -1):
+        out[ok[p]] = cand[p, j]
+        j = back[p, j]
+    return out
+
+
 def campbell_of(res: SweepResult, scenario: str = "") -> Campbell:
     """The Campbell table of a sweep (``blade_sim.sweep.sweep``)."""
     labels = tuple(res.labels())
     kinds = [k for k in KINDS if any(r.get("_floquet_" + k) is not None for r in res.rows)] or ["linear"]
+    rev_hz = np.array([r["speed_rpm"] for r in res.rows]) / 60.0
     per_rev, zeta = {}, {}
     for k in kinds:
-        per_rev[k], zeta[k] = _branches(res, labels, k)
-    return Campbell(scenario=scenario, name=res.name, values=res.values(),
-                    speed_rpm=np.array([r["speed_rpm"] for r in res.rows]), labels=labels,
+        f, zeta[k] = _branches(res, labels, k)
+        per_rev[k] = np.column_stack([continuous(f[:, m], rev_hz) for m in range(len(labels))]) if labels else f
+    return Campbell(scenario=scenario, name=res.name, values=res.values(), speed_rpm=60.0 * rev_hz, labels=labels,
                     per_rev=MappingProxyType(per_rev), zeta=MappingProxyType(zeta),
                     system=res.rows[0]["system"] if res.rows else "blade", sweep=res)
 

@@ -22,7 +22,7 @@ import sys
 import time
 import tomllib
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -178,26 +178,46 @@ class SweepResult:
     name: str
     rows: tuple[dict, ...]
     trimmed: bool
+    _tracks: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # kind -> tracked(kind)
 
     def values(self) -> np.ndarray:
         return np.array([r["value"] for r in self.rows])
 
     def labels(self) -> list[str]:
-        for r in self.rows:
-            if "zeta_linear" in r:
-                return list(r["zeta_linear"])
-        return []
+        """The names of the tracked branches (``tracked``), in the groups' order."""
+        _, tr = self.tracked("linear")
+        if tr is None or tr.labels is None:
+            return []
+        present = set(tr.labels)
+        names = tr.results[0].group_names or sorted(present)
+        return [g for g in names if g in present]
 
     def tracked(self, kind: str = "linear"):
-        """Branches followed by continuity (``blade_sim.floquet.track``) over the points that have results, named by
-        the labels at the first of them: (indices of those points, Track). A mode keeps its name through
-        veerings, where point-by-point labels by participation can swap (strong flap-lag coupling at large pitch)."""
+        """Branches followed by continuity (``blade_sim.floquet.track``) over the points that have results: (indices
+        of those points, Track). The branches are named by their labels at the first of those points where every
+        group labels as many branches (at the first point when there is none; where two modes couple strongly,
+        e.g. a blade mode and the tower's, one label can name both at a point and the other none). A mode keeps its
+        name through veerings, where point-by-point labels by participation can swap (strong flap-lag coupling at
+        large pitch)."""
+        if kind in self._tracks:
+            return self._tracks[kind]
+        from dataclasses import replace
+
         from .floquet import track
 
         idx = [i for i, r in enumerate(self.rows) if r.get("_floquet_" + kind) is not None]
-        if not idx:
-            return idx, None
-        return idx, track([self.rows[i]["_floquet_" + kind] for i in idx])
+        out = (idx, None)
+        if idx:
+            tr = track([self.rows[i]["_floquet_" + kind] for i in idx])
+            for r in tr.results:
+                if r.labels is not None and r.group_names:
+                    counts = {g: r.labels.count(g) for g in r.group_names}
+                    if min(counts.values()) > 0 and len(set(counts.values())) == 1:
+                        tr = replace(tr, labels=r.labels)
+                        break
+            out = (idx, tr)
+        self._tracks[kind] = out
+        return out
 
     def zeta(self, label: str, kind: str = "linear", tracked: bool = True) -> np.ndarray:
         """zeta of mode ``label`` at every point (nan where none): the tracked branch by default."""
