@@ -1,8 +1,9 @@
 """``blade-sim paper``: the paper's Figs. 4-10 and its five conclusions, recomputed on the reconstructed Mod-0 blade.
 
 Every figure is a PNG with its CSV table; ``report.md`` states each conclusion, whether our numbers support it and
-the numbers, the mode-convergence study (1 to 4 modes per DOF) and the sensitivity of the trends to the
-reconstructed blade data (chord, twist, stiffness +-10 %). Stability points run on a process pool.
+the numbers, the mode-convergence study (1 to 4 modes per DOF), the sensitivity of the trends to the
+reconstructed blade data (chord, twist, stiffness +-10 %) and the isolated blade against the rotor on its tower
+(``blade_sim.rotor_report``). Stability points run on a process pool.
 
 Cases (the paper's where it gives them): beta_p = 7 deg, x_A/l = 0.001, gamma = 0, 30 deg shadow sector, N = 1,
 V0/(Omega R) = 0.05 .. 0.40. Where the paper leaves a value out we choose and say so: precones 0, 3.5 and 7 deg
@@ -107,7 +108,7 @@ def _response(kw: dict, trimmed: bool = False) -> dict:
 
 def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progress: bool = True) -> Path:
     """Compute everything and write the figures, tables and report.md into out_dir. Returns the report path."""
-    from . import paper_zeta, plotting
+    from . import paper_zeta, plotting, rotor_report
     from .blade import BUILTIN_BLADES, load_blade
     from .trim import trim_curve
 
@@ -213,8 +214,11 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     sens = _sensitivity(mod0, out, n_workers)
     # the "zeta near -1" explained
     zeta_section = paper_zeta.section(_scenario_text, out, V, PRECONES, results, sw, quick)
+    # the paper's assumption 9 (no blade-tower coupling) against the rotor on its tower
+    rotor_section = rotor_report.section(_scenario_text, out, quick=quick)
     elapsed = time.perf_counter() - t0
-    report = _report(out, V, tc, tc0, results, sw, resp, cyc_rows, sens, xa, elapsed, quick, zeta_section)
+    report = _report(out, V, tc, tc0, results, sw, resp, cyc_rows, sens, xa, elapsed, quick,
+                     zeta_section + rotor_section)
     return report
 
 
