@@ -161,11 +161,11 @@ def _rotor_scenario(case):
 
 
 def _resonances(sw: TowerSweep, mass: float) -> dict:
-    """The tower parameter f (Hz) at which the tower with the rotor's mass is at 1P, 2P and the lag's fixed-frame
-    frequencies (the rigid rotor's added mass, as ``RotorTower.tower_frequencies``)."""
+    """The tower parameter f (Hz) at which the tower with the rotor's mass (the table's f_rotor_per_rev, in
+    proportion to f) is at 1P, 2P and the lag's fixed-frame frequencies."""
     lag = sw.isolated["lag 1"][2]
     per_rev = {"1P": 1.0, "2P": 2.0, "lag - 1P": lag - 1.0, "lag": lag, "lag + 1P": lag + 1.0}
-    scale = sw.Omega / (2 * math.pi) * math.sqrt((mass + sw.rotor_mass) / mass)
+    scale = sw.col("f_hz", mass)[0] / sw.col("f_rotor_per_rev", mass)[0]
     return {k: v * scale for k, v in per_rev.items()}
 
 
@@ -257,37 +257,39 @@ def _lines(sw: TowerSweep, tower, quick: bool) -> list[str]:
         k = int(np.nanargmax(dev))
         res = _resonances(sw, m)
         fl = np.abs(sw.col("dev_flap_L", m))
+        stiff = f >= fs if math.isfinite(fs) else np.zeros(len(f), bool)
         if math.isnan(fs):
-            w(f"- {m:g} kg: off even at the stiffest tower swept ({f[-1]:.3g} Hz)")
-            stiff = np.zeros(len(f), bool)
+            head = f"- {m:g} kg: off even at the stiffest tower swept ({f[-1]:.3g} Hz)"
         else:
-            stiff = f >= fs
             r = sw.col("f_rotor_per_rev", m)[list(f).index(fs)]
-            w(f"- {m:g} kg: the isolated blade's lag zeta represents the coupled system's from a tower of {fs:.3g} Hz "
-              f"on ({fn:.3g} Hz for the linearized system), where the tower with the rotor's mass is at {r:.2f}/rev, "
-              f"{r / lag_rev:.2f} times the lag frequency")
-        w(f"; off below, by up to {100 * dev[k]:.0f} % (at {f[k]:.3g} Hz) and by {100 * dev[0]:.0f} % at the "
-          f"softest tower; the tower meets 1P at {res['1P']:.2f} Hz, 2P at {res['2P']:.2f} Hz, the lag at "
+            head = (f"- {m:g} kg: the isolated blade's lag zeta represents the coupled system's from a tower of "
+                    f"{fs:.3g} Hz on ({fn:.3g} Hz for the linearized system), where the tower with the rotor's mass "
+                    f"is at {r:.2f}/rev, {r / lag_rev:.2f} times the lag frequency")
+        below = (f"; within {100 * sw.tolerance:.0f} % everywhere in the sweep (at most {100 * dev[k]:.1f} %)"
+                 if fs == f[0] else f"; off below, by up to {100 * dev[k]:.0f} % (at {f[k]:.3g} Hz) and by "
+                 f"{100 * dev[0]:.0f} % at the softest tower")
+        w(head + below + f"; the tower meets 1P at {res['1P']:.2f} Hz, 2P at {res['2P']:.2f} Hz, the lag at "
           f"{res['lag']:.2f} Hz and lag + 1P at {res['lag + 1P']:.2f} Hz; flap within "
           f"{100 * np.nanmax(fl[stiff], initial=0.0):.1f} % from the threshold on (up to {100 * np.nanmax(fl):.0f} % "
-          f"below); step error at {f[-1]:.3g} Hz {sw.col('step_error', m)[-1]:.1e}\n")
+          f"anywhere); step error at {f[-1]:.3g} Hz {sw.col('step_error', m)[-1]:.1e}\n")
     m0 = ms[0]
     d1, d2 = (np.abs(sw.col("dev_lag_L", m0)[j]) * sw.col("f_hz", m0)[j] ** 2 for j in (-2, -1))
-    w(f"\nThe stiff end is the limit of the isolated blade: the difference falls as the tower's compliance "
-      f"1 / (m w^2) (at {m0:g} kg, difference x f^2 at the two stiffest points: {d1:.3g} and {d2:.3g} Hz^2). The "
-      f"soft end is not: there the hub is a free mass m and the blades' {sw.rotor_mass:.0f} kg against it matter, "
-      "less so for a heavier tower. ")
-    z = np.fmax(sw.table[:, COLUMNS.index("sym_lag_L")], sw.table[:, COLUMNS.index("antisym_lag_L")])
-    if np.nanmax(z) > 0:
-        j = int(np.nanargmax(z))
-        w(f"The coupled system is unstable where the isolated blade is not: lag zeta up to {z[j]:+.4f} at "
-          f"{sw.table[j, 0]:g} kg, {sw.table[j, 1]:.3g} Hz (the symmetric lag with the fore-aft mode near their "
-          "common frequency). ")
+    text = (f"\nThe stiff end is the limit of the isolated blade: the difference falls as the tower's compliance "
+            f"1 / (m w^2) (at {m0:g} kg, the difference times f^2 at the two stiffest points: {d1:.3g} and "
+            f"{d2:.3g} Hz^2). The soft end is not: there the hub is a free mass m, and the blades' "
+            f"{sw.rotor_mass:.0f} kg against it matter, less so for a heavier tower. ")
+    zs = {h: sw.table[:, COLUMNS.index(f"{h}_lag_L")] for h in HALVES}
+    h, j = max(((h, int(np.nanargmax(z))) for h, z in zs.items()), key=lambda hj: zs[hj[0]][hj[1]])
+    if zs[h][j] > 0:
+        text += (f"The coupled system is unstable where the isolated blade is not: {h} lag zeta up to "
+                 f"{zs[h][j]:+.4f} at {sw.table[j, 0]:g} kg, {sw.table[j, 1]:.3g} Hz (near the "
+                 f"{'fore-aft' if h == 'sym' else 'side-side'} mode's resonance with it). ")
     own = [j for j in range(len(sw.table)) if sw.table[j, 0] == tower.m_fa and abs(sw.table[j, 1] - tower.f_fa) < 1e-9]
     if own:
         d = sw.table[own[0], COLUMNS.index("dev_lag_L")]
-        w(f"On the scenario's own illustrative tower ({tower.m_fa:g} kg, {tower.f_fa:g} Hz) the isolated lag zeta is "
-          f"off by {100 * d:+.0f} %" + (": there the coupling is not minor. " if abs(d) > sw.tolerance else ". "))
-    w("The paper's statement holds for a stiff tower in the sense of the thresholds above, which depend on the "
+        text += (f"On the scenario's own illustrative tower ({tower.m_fa:g} kg, {tower.f_fa:g} Hz) the isolated lag "
+                 f"zeta is off by {100 * d:+.0f} %" + (": there the coupling is not minor. " if abs(d) > sw.tolerance
+                                                       else ". "))
+    w(text + "The paper's statement holds for a stiff tower in the sense of the thresholds above, which depend on the "
       "tower's mass" + (" (quick mode: every other frequency)" if quick else "") + ".\n")
     return L

@@ -49,6 +49,13 @@ def test_cli_paper_quick_writes_the_figures_tables_and_report(tmp_path):
     assert (out / "fig6_lag.csv").read_text() != (out / "fig6_lag_pitch_rate.csv").read_text()
     tors = np.loadtxt(out / "zeta_torsion_pitch_rate.csv", delimiter=",", skiprows=1)[:, 1:]
     assert np.all(tors[np.isfinite(tors)] < 0)  # torsion damped at every point of the sweeps
+    # the rotor on its tower against the isolated blade (blade_sim.rotor_report): quick, every other frequency
+    from blade_sim.rotor_report import FREQUENCIES_HZ, MASSES_KG
+
+    assert "## The rotor on its tower" in report and "(rotor_tower_sweep.png)" in report
+    assert (out / "rotor_tower_sweep.png").read_bytes()[:4] == b"\x89PNG"
+    rows = (out / "rotor_tower_sweep.csv").read_text().splitlines()
+    assert len(rows) == 1 + len(FREQUENCIES_HZ[::2]) * len(MASSES_KG)
 
 
 def test_paper_scenarios_are_the_papers_model_unless_asked():
