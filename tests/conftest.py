@@ -3,9 +3,16 @@
 
 from __future__ import annotations
 
-import importlib.util
-import json
-import shutil
+import os
+
+# One BLAS thread: the model's matrices are small (at most a few hundred rows), and OpenBLAS's threads on a loaded
+# 2-core machine (test processes, FMU hosts and process pools side by side) make a dense eigh up to 40x slower.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import importlib.util  # noqa: E402
+import json  # noqa: E402
+import shutil  # noqa: E402
 from pathlib import Path
 
 import pytest

@@ -169,7 +169,7 @@ def serial_sweep():
     return vals, sweep(DEFAULT, "V0_over_tip_speed", vals, executor=SerialExecutor(), progress=False, n_steps=360)
 
 
-@pytest.mark.parametrize("executor", ["process pool", "dask"])
+@pytest.mark.parametrize("executor", ["process pool", pytest.param("dask", marks=pytest.mark.slow)])  # a cluster
 def test_sweep_results_do_not_depend_on_the_executor(serial_sweep, executor):
     """The same numbers, bit for bit, from the worker processes of a concurrent.futures pool and of a
     dask.distributed cluster (its client's executor)."""
