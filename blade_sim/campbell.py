@@ -173,9 +173,12 @@ def campbell(scenario_path, name: str, values, *, trimmed: bool = False, lineari
     return campbell_of(res, scenario_name(data, str(scenario_path)))
 
 
+_POINT = ("speed_rpm", "V0_over_tip_speed", "theta_GS_deg", "trim")  # the point's operating columns
+
+
 def columns(c: Campbell) -> list[str]:
     """The header of ``write_csv``, units in parentheses."""
-    cols = [c.name] + ([] if c.name == "speed_rpm" else ["speed_rpm"]) + ["V0_over_tip_speed", "theta_GS_deg", "trim"]
+    cols = [c.name] + [k for k in _POINT if k != c.name]
     for k in c.kinds:
         for lab in c.labels:
             cols += [f"f_{k}[{lab}] (Hz)", f"f_{k}[{lab}] (per rev)", f"zeta_{k}[{lab}] (units of Omega)",
@@ -193,8 +196,7 @@ def write_csv(c: Campbell, path) -> None:
         w = csv.writer(fh)
         w.writerow(columns(c))
         for i, r in enumerate(c.sweep.rows):
-            row = [num(r["value"])] + ([] if c.name == "speed_rpm" else [num(r["speed_rpm"])])
-            row += [num(r["V0_over_tip_speed"]), num(r["theta_GS_deg"]), r["trim"]]
+            row = [num(r["value"])] + [num(r[k]) if k != "trim" else r[k] for k in _POINT if k != c.name]
             for k in c.kinds:
                 hz, pr, ze, dr = tables[k]
                 for m in range(len(c.labels)):

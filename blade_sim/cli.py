@@ -267,6 +267,11 @@ def cmd_campbell(args) -> int:
                 part.unlink(missing_ok=True)
             raise
         written = files.commit()
+    if not c.labels:
+        first = next((r["notes"][0] for r in c.sweep.rows if r["notes"]), "")
+        print(f"blade-sim: error: no point of the sweep has a result ({first}); wrote {', '.join(map(str, written))}",
+              file=sys.stderr)
+        return 1
     kind = "linearized" if "linearized" in c.kinds else "linear"
     crossings = c.crossings(kind, args.harmonics)
     if args.json:
@@ -294,8 +299,8 @@ def cmd_campbell(args) -> int:
     for lab, n, v in crossings:
         print(f"{lab} crosses {n}P at {name} = {v:.4g}")
     if name == "speed_rpm" and "V0" not in _operating_keys(sc):
-        print("note: the scenario gives V0_over_tip_speed: the wind speed changes with the rotor speed (give V0 "
-              "for a constant one)")
+        print("note: V0/(Omega R) is held (the scenario gives no V0): the wind speed changes with the rotor speed "
+              "(give V0 in [operating] for a constant one)")
     noted = [r for r in c.sweep.rows if r["notes"]]
     if noted:
         print(f"note: {len(noted)} of {len(values)} points have notes (the notes column of campbell.csv), e.g. "
