@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
-import scipy.linalg
 
+from . import rotor_kernel as _rk
 from .errors import InputError, NumericalError
 from .floquet import FloquetResult, floquet
 from .model import BladeModel, Inputs
@@ -41,33 +43,81 @@ _FA, _SS = 0, 1  # tower directions: fore-aft (ground Z, hub_FZ), side-side (gro
 _HUB = (int(Output.hub_FZ), int(Output.hub_FY))  # the blade outputs that drive the tower, in direction order
 _ACC = (int(Input.hub_acc_fa), int(Input.hub_acc_ss))
 _VEL = (int(Input.hub_vel_fa), int(Input.hub_vel_ss))
-_H_VEL = 0.02  # m/s: step of the fourth-order difference in the hub velocity
-_C1 = 0.5 - math.sqrt(3.0) / 6.0  # Gauss-Legendre nodes on [0, 1]
-_C2 = 0.5 + math.sqrt(3.0) / 6.0
 MAGNUS_STEPS = 48  # default Magnus steps per revolution of the coupled system
 
 
-class _Blade:
-    """The compiled kernels of one blade model, called without the dispatcher's typing (or plain Python)."""
+class _Kernels:
+    """The compiled kernels of one blade model: the model's own (``loads``, one blade at a time) and the coupled
+    system's (``blade_sim.rotor_kernel``), as entry points for their argument types made on first use (no typing of
+    the kernel data per call), or their plain-Python versions when the model's ``jit`` is False. One per model
+    (``kernels_of``)."""
 
     def __init__(self, model: BladeModel):
-        kd = model.data
-        n = model.n_states
-        q = np.zeros(n)
-        u = Inputs().vector(0.0)
-        self.kd = kd
-        if model.jit:
-            self.rhs = entry_point(_rhs, (0.0, q, u, 0.0, kd))
-            self.rhs_jac = entry_point(_rhs_jac, (0.0, q, u, 0.0, kd, np.empty((n, n))))
-            self.outputs = entry_point(_outputs, (0.0, q, q, u, 0.0, kd))
-        else:
-            self.rhs, self.rhs_jac, self.outputs = plain(_rhs), plain(_rhs_jac), plain(_outputs)
+        self.kd = model.data
+        self.jit = model.jit
+        self.nb = model.n_states
+
+    def _entry(self, f, args):
+        return entry_point(f, args) if self.jit else plain(f)
+
+    def _example(self):
+        """Arguments of the coupled kernels' types: (psi, z, nl, B, u0, tower, kd)."""
+        return 0.0, np.zeros(self.nb + 4), 0.0, 1, Inputs().vector(0.0), np.zeros((3, 2)), self.kd
+
+    @cached_property
+    def rhs(self):
+        return self._entry(_rhs, (0.0, np.zeros(self.nb), Inputs().vector(0.0), 0.0, self.kd))
+
+    @cached_property
+    def rhs_jac(self):
+        n = self.nb
+        return self._entry(_rhs_jac, (0.0, np.zeros(n), Inputs().vector(0.0), 0.0, self.kd, np.empty((n, n))))
+
+    @cached_property
+    def outputs(self):
+        q = np.zeros(self.nb)
+        return self._entry(_outputs, (0.0, q, q, Inputs().vector(0.0), 0.0, self.kd))
 
     def loads(self, psi, q, u, nl):
         """q' and the hub forces (F_fa, F_ss) = (hub_FZ, hub_FY), N, of the blade state q at azimuth psi."""
         qd = self.rhs(psi, q, u, nl, self.kd)
         out = self.outputs(psi, q, qd, u, nl, self.kd)
         return qd, out[list(_HUB)]
+
+    @cached_property
+    def coupled_affine(self):
+        return self._entry(_rk.coupled_affine, self._example() + (np.empty((1, 1)), np.empty((1, 1, 2)),
+                                                                   np.empty((2, 2))))
+
+    @cached_property
+    def coupled_rhs(self):
+        return self._entry(_rk.coupled_rhs, self._example() + (np.empty(1),))
+
+    @cached_property
+    def coupled_jacobian(self):
+        return self._entry(_rk.coupled_jacobian, self._example() + (np.empty(1), np.empty((1, 1))))
+
+    @cached_property
+    def magnus_linear(self):
+        _, _, _, B, u0, tw, kd = self._example()
+        return self._entry(_rk.magnus_linear, (np.zeros(2), B, u0, tw, kd, True))
+
+    @cached_property
+    def magnus_linearized(self):
+        _, _, _, B, u0, tw, kd = self._example()
+        return self._entry(_rk.magnus_linearized, (np.zeros(2), B, u0, tw, kd, np.zeros(2),
+                                                   np.zeros((1, 3, 2, 2))))
+
+
+_KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def kernels_of(model: BladeModel) -> _Kernels:
+    """The kernels of ``model`` (made once per model: RotorTowers of one model share them)."""
+    k = _KERNELS.get(model)
+    if k is None:
+        k = _KERNELS[model] = _Kernels(model)
+    return k
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,13 +129,18 @@ class RotorTower:
     inputs: Inputs
     tower: Tower
     n_blades: int = 2
-    _k: _Blade = field(init=False, repr=False)
+    _k: _Kernels = field(init=False, repr=False)
+    _u0: np.ndarray = field(init=False, repr=False)  # the kernels' input vector of the operating point
+    _tw: np.ndarray = field(init=False, repr=False)  # the kernels' tower: rows mass, stiffness, damping
 
     def __post_init__(self):
         B = self.n_blades
         if isinstance(B, bool) or not isinstance(B, (int, np.integer)) or not 1 <= B <= 100:
             raise InputError("rotor", "blades", f"must be an integer in [1, 100], got {B!r}")
-        object.__setattr__(self, "_k", _Blade(self.model))
+        object.__setattr__(self, "_k", kernels_of(self.model))
+        object.__setattr__(self, "_u0", self.inputs.vector(0.0))
+        t = self.tower
+        object.__setattr__(self, "_tw", np.array([t.mass, t.stiffness, t.damping], dtype=float))
 
     # --- layout
     @property
@@ -139,95 +194,38 @@ class RotorTower:
             u[_ACC[d]] = a[d]
         return u
 
+    def _state(self, z):
+        z = np.ascontiguousarray(z, dtype=float)
+        if z.shape != (self.n_states,):
+            raise ValueError(f"rotor: the state has {self.n_states} entries, got shape {z.shape}")
+        return z
+
+    def _args(self, psi, z, linear):
+        return float(psi), self._state(z), 0.0 if linear else 1.0, int(self.n_blades), self._u0, self._tw, self._k.kd
+
     def _affine(self, psi, z, nl):
-        """Per blade the rates and hub forces at a = 0 and their (exact) derivatives in a, and the solved a."""
-        k = self._k
-        x = z[self.i_x:self.i_x + 2]
-        v = z[self.i_x + 2:self.i_x + 4]
-        F0 = np.zeros(2)
-        D = np.zeros((2, 2))
-        parts = []
-        for b in range(self.n_blades):
-            pb = self.azimuth(psi, b)
-            q = np.ascontiguousarray(z[self.blade(b)])
-            qd0, H0 = k.loads(pb, q, self._u(psi, v, (0.0, 0.0)), nl)
-            dR = np.empty((self.nb, 2))
-            for d in (_FA, _SS):
-                e = [0.0, 0.0]
-                e[d] = 1.0
-                qd, H = k.loads(pb, q, self._u(psi, v, e), nl)
-                dR[:, d] = qd - qd0
-                D[:, d] += H - H0
-            F0 += H0
-            parts.append((qd0, dR))
-        rhs = F0 - self.tower.stiffness * x - self.tower.damping * v
-        a = np.linalg.solve(np.diag(self.tower.mass) - D, rhs)
-        return a, D, parts
+        """Per blade the rates and hub forces at a = 0 and their (exact) derivatives in a, and the solved a:
+        (a, D, [(q_b' at a = 0, d q_b'/da) per blade])."""
+        B, nb = self.n_blades, self.nb
+        QD0, DR, D = np.empty((B, nb)), np.empty((B, nb, 2)), np.empty((2, 2))
+        a = self._k.coupled_affine(*self._args(psi, z, nl == 0.0), QD0, DR, D)
+        return a, D, [(QD0[b], DR[b]) for b in range(B)]
 
     def rhs(self, psi: float, z: np.ndarray, linear: bool = False) -> np.ndarray:
         """z' (d/dpsi) of the coupled system (the blades' nonlinear model, or their linear one when ``linear``)."""
-        z = np.asarray(z, dtype=float)
-        a, _, parts = self._affine(psi, z, 0.0 if linear else 1.0)
         out = np.empty(self.n_states)
-        for b, (qd0, dR) in enumerate(parts):
-            out[self.blade(b)] = qd0 + dR @ a
-        out[self.i_x:self.i_x + 2] = z[self.i_x + 2:self.i_x + 4] / self.Omega
-        out[self.i_x + 2:] = a / self.Omega
+        self._k.coupled_rhs(*self._args(psi, z, linear), out)
         return out
 
     def hub_acceleration(self, psi: float, z: np.ndarray, linear: bool = False) -> np.ndarray:
         """The tower-top acceleration (fore-aft, side-side), m/s^2, that solves the algebraic loop at z."""
-        return self._affine(psi, np.asarray(z, dtype=float), 0.0 if linear else 1.0)[0]
+        return self._affine(psi, z, 0.0 if linear else 1.0)[0]
 
     def jacobian(self, psi: float, z: np.ndarray, linear: bool = False):
-        """z' and its Jacobian dz'/dz (n, n) at z (see the module docstring)."""
-        z = np.asarray(z, dtype=float)
-        nl = 0.0 if linear else 1.0
-        k = self._k
-        n, nb, ix = self.n_states, self.nb, self.i_x
-        a, D, parts = self._affine(psi, z, nl)
-        v = z[ix + 2:ix + 4]
-        J = np.zeros((n, n))
-        dF = np.zeros((2, n))  # dF/dz at fixed a
-        dF[:, ix:ix + 2] -= np.diag(self.tower.stiffness)
-        dF[:, ix + 2:ix + 4] -= np.diag(self.tower.damping)
-        Jb = np.empty((nb, nb))
-        dRa = []
-        for b in range(self.n_blades):
-            pb = self.azimuth(psi, b)
-            sl = self.blade(b)
-            q = np.ascontiguousarray(z[sl])
-            u = self._u(psi, v, a)
-            k.rhs_jac(pb, q, u, nl, k.kd, Jb)
-            J[sl, sl] = Jb
-            e = np.zeros(nb)
-            for j in range(nb):  # hub forces: quadratic in q at fixed inputs, so unit central steps are exact
-                e[j] = 1.0
-                Hp = k.loads(pb, q + e, u, nl)[1]
-                Hm = k.loads(pb, q - e, u, nl)[1]
-                e[j] = 0.0
-                dF[:, sl.start + j] += 0.5 * (Hp - Hm)
-            h = _H_VEL
-            for d in (_FA, _SS):  # hub velocity: (8 (f(h) - f(-h)) - (f(2h) - f(-2h))) / (12 h)
-                vals = []
-                for s in (1.0, -1.0, 2.0, -2.0):
-                    vv = v.copy()
-                    vv[d] += s * h
-                    vals.append(k.loads(pb, q, self._u(psi, vv, a), nl))
-                J[sl, ix + 2 + d] = (8.0 * (vals[0][0] - vals[1][0]) - (vals[2][0] - vals[3][0])) / (12.0 * h)
-                dF[:, ix + 2 + d] += (8.0 * (vals[0][1] - vals[1][1]) - (vals[2][1] - vals[3][1])) / (12.0 * h)
-            dRa.append(parts[b][1])
-        da = np.linalg.solve(np.diag(self.tower.mass) - D, dF)  # (2, n)
-        out = np.empty(n)
-        for b in range(self.n_blades):
-            sl = self.blade(b)
-            J[sl] += dRa[b] @ da
-            out[sl] = parts[b][0] + dRa[b] @ a
-        Om = self.Omega
-        J[ix, ix + 2] = J[ix + 1, ix + 3] = 1.0 / Om
-        J[ix + 2:] = da / Om
-        out[ix:ix + 2] = v / Om
-        out[ix + 2:] = a / Om
+        """z' and its Jacobian dz'/dz (n, n) at z (``blade_sim.rotor_kernel.coupled_jacobian``)."""
+        n = self.n_states
+        out, J = np.empty(n), np.empty((n, n))
+        self._k.coupled_jacobian(*self._args(psi, z, linear), out, J)
         return out, J
 
     # --- labels
@@ -302,13 +300,6 @@ class RotorTower:
 
 # ------------------------------------------------------------------------------------------ monodromy matrices
 
-def _magnus(A1, A2, h, tau):
-    """Fourth-order Magnus exponent over [0, tau] of A(s) linear through A1 = A(c1 h), A2 = A(c2 h)."""
-    b = (A2 - A1) / ((_C2 - _C1) * h)
-    a = A1 - _C1 * h * b
-    return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * (a @ b - b @ a)
-
-
 def _linear_aug(sys: RotorTower, psi):
     """The augmented matrix [[A0, G0], [0, 0]] of the linear system at psi."""
     n = sys.n_states
@@ -320,33 +311,16 @@ def _linear_aug(sys: RotorTower, psi):
 
 
 def _magnus_pair(sys: RotorTower, psi0, n_steps, linearized):
+    """The Magnus monodromies (``blade_sim.rotor_kernel``), Eq. 29's periodic solution between them."""
     n = sys.n_states
     steps = sys.mesh(psi0, n_steps)
-    M = np.eye(n + 1)
-    subs = []
-    trL = 0.0
-    for k in range(len(steps) - 1):
-        a, h = steps[k], steps[k + 1] - steps[k]
-        A1 = _linear_aug(sys, a + _C1 * h)
-        A2 = _linear_aug(sys, a + _C2 * h)
-        trL += 0.5 * h * (np.trace(A1) + np.trace(A2))
-        E = [scipy.linalg.expm(_magnus(A1, A2, h, t)) for t in (_C1 * h, _C2 * h, h)] if linearized else \
-            [None, None, scipy.linalg.expm(_magnus(A1, A2, h, h))]
-        subs.append(E)
-        M = E[2] @ M
+    k, B, u0, tw = sys._k, int(sys.n_blades), sys._u0, sys._tw
+    M, sub, trL = k.magnus_linear(steps, B, u0, tw, k.kd, bool(linearized))
     Phi, qp = M[:n, :n].copy(), M[:n, n].copy()
-    PhiN, trN = None, math.nan
     z0 = _eq29(Phi, qp)
+    PhiN, trN = None, math.nan
     if linearized:
-        y = np.append(z0, 1.0)
-        PhiN = np.eye(n)
-        trN = 0.0
-        for k in range(len(steps) - 1):
-            a, h = steps[k], steps[k + 1] - steps[k]
-            As = [sys.jacobian(a + c * h, (subs[k][g] @ y)[:n])[1] for g, c in enumerate((_C1, _C2))]
-            trN += 0.5 * h * (np.trace(As[0]) + np.trace(As[1]))
-            PhiN = scipy.linalg.expm(_magnus(As[0], As[1], h, h)) @ PhiN
-            y = subs[k][2] @ y
+        PhiN, trN = k.magnus_linearized(steps, B, u0, tw, k.kd, np.append(z0, 1.0), sub)
     return Phi, qp, z0, trL, PhiN, trN, len(steps) - 1
 
 
