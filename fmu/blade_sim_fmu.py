@@ -158,13 +158,16 @@ import blade_sim  # noqa: E402
 from blade_sim.errors import InputError  # noqa: E402
 from blade_sim.model import BACKEND as KERNEL_BACKEND  # noqa: E402
 from blade_sim.model import Inputs  # noqa: E402
-from blade_sim.model.signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, OUTPUTS  # noqa: E402
+from blade_sim.model.signals import INPUT_NAMES, INPUTS, OUTPUT_NAMES, OUTPUT_UNITS, OUTPUTS, state_names  # noqa: E402
 from blade_sim.scenario import load_scenario, scenario_from_dict, scenario_toml  # noqa: E402
 from blade_sim.simulate import SimulationDiverged, simulator_for  # noqa: E402
 
 # the start values of the parameters and inputs and the default experiment (fmu/defaults.toml), read once when the
-# host loads the slave: a second instance reuses them after the first one's resources folder is gone
-_DEFAULTS = tomllib.loads(Path(__file__).resolve().with_name("defaults.toml").read_text(encoding="utf-8"))
+# host loads the slave: a second instance reuses them after the first one's resources folder is gone. The export
+# wrapper runs this module's code again at every instantiation in the namespace of the module first imported, whose
+# __file__ (the first extraction) may be deleted by then: the values read the first time are kept.
+_DEFAULTS = globals().get("_DEFAULTS") or tomllib.loads(
+    Path(__file__).resolve().with_name("defaults.toml").read_text(encoding="utf-8"))
 _START = _DEFAULTS["inputs"]
 _STATE_ONLY = {"tip_flap", "tip_lag", "tip_torsion", "azimuth"}  # no direct dependency on the inputs
 _COMPILE_S = 80  # s, about the first compilation of the kernels on a host (benchmarks/bench_fmu.py --compile)
@@ -176,7 +179,10 @@ _VAL_INDEX = {n: i for i, n in enumerate(_INPUT_NAMES)}
 
 
 _SCENARIO_PARAMETERS = ("scenario", "precone_deg", "shadow_amplitude", "x_A_over_l", "n_modes", "max_substep_deg",
-                        "induced", "pitch_rate_terms")
+                        "induced", "pitch_rate_terms", "initial")
+_MAX_MODES = 10  # the largest n_modes (the scenario's range): an initial_offset parameter for each of its states
+_OFFSETS = tuple(f"initial_offset.{n}" for n in state_names(_MAX_MODES))
+_OFFSET_LIMIT = 1.0  # |initial_offset.*|: a blade length (displacements / l), 1 rad (torsion), per rad of azimuth
 
 
 def fmu_scenario(params: dict, start: dict, resources: str | None = None):
@@ -209,6 +215,8 @@ def fmu_scenario(params: dict, start: dict, resources: str | None = None):
               induced="none" if params["induced"] == "none" else "momentum")
     data.setdefault("wind", {})["shear_exponent"] = float(start["shear_exponent"])
     data.setdefault("simulation", {})["max_substep_deg"] = float(params["max_substep_deg"])
+    if params["initial"]:
+        data["simulation"]["initial"] = str(params["initial"])
     return scenario_from_dict({**data, "blade": ref}, source, scenario_toml(data), base)
 
 
@@ -235,11 +243,14 @@ _STATE_MAX_BYTES = 1 << 20
 # the scenario keys that the numeric parameters replace (an InputError names the key; the message names both)
 _KEY_PARAMETER = {"rotor.precone_deg": "precone_deg", "tower_shadow.amplitude": "shadow_amplitude",
                   "model.x_A_over_l": "x_A_over_l", "model.n_modes": "n_modes",
-                  "simulation.max_substep_deg": "max_substep_deg", "model.pitch_rate_terms": "pitch_rate_terms"}
+                  "simulation.max_substep_deg": "max_substep_deg", "model.pitch_rate_terms": "pitch_rate_terms",
+                  "simulation.initial": "initial"}
 _PARAM_TYPES = {"scenario": str, "precone_deg": float, "shadow_amplitude": float, "x_A_over_l": float,
                 "max_substep_deg": float, "azimuth_offset_deg": float, "n_modes": int, "induced": str,
-                "recording": str, "pitch_rate_terms": bool, "use_numba": bool}
+                "recording": str, "pitch_rate_terms": bool, "use_numba": bool, "initial": str,
+                **{n: float for n in _OFFSETS}}
 _INDUCED = ("initial", "momentum", "none")
+_INITIAL = ("", "periodic", "rest")
 _INPUT_LIMITS = {s.name: (s.low, s.high) for s in INPUTS}  # the one signals table (blade_sim/model/signals.py)
 _OPEN_RECORDINGS: dict[str, str] = {}  # this process's recordings being written: real path -> instance name
 
@@ -317,16 +328,30 @@ class BladeSim(Fmi2Slave):
                      variability=Fmi2Variability.continuous, getter=(lambda n=name: self._output(n)))
             self.register_variable(v)
             self._out_index[v.value_reference] = i
+        # after the outputs, so that the value references above stay as they were before these existed
+        self.register_variable(String("initial", description="initial state: '' (the scenario's: Eq. 29's periodic "
+                                      "solution at the start inputs, or rest), 'periodic', 'rest'; the "
+                                      "initial_offset parameters are added to it", **par))
+        for name in _OFFSETS:
+            state = name.split(".", 1)[1]
+            self._units[name] = "1"
+            self.register_variable(Real(name, description=f"added to the initial value of the model state {state} "
+                                        "(blade_sim.model.signals.state_names; nondimensional, d/dpsi for _dot), "
+                                        f"|value| <= {_OFFSET_LIMIT:g}; nonzero only for the states of n_modes",
+                                        getter=(lambda n=name: getattr(self, n)), **par), nested=False)
         # value reference -> (name, FMI type, role) of every variable; the parameters' value references by name
         self._var = {vr: (v.name, type(v).__name__, "input" if vr in self._in_index else
                           "output" if vr in self._out_index else "parameter") for vr, v in self.vars.items()}
         self._param_vr = {name: vr for vr, (name, _, role) in self._var.items() if role == "parameter"}
+        self._offset_names = frozenset(_OFFSETS)
         self._in_limits = {vr: (_INPUT_NAMES[i], *_INPUT_LIMITS[_INPUT_NAMES[i]]) for vr, i in self._in_index.items()}
 
     def _init_runtime(self):
         """The instance's values and life-cycle state as after fmi2Instantiate (also fmi2Reset)."""
         for name, start in _DEFAULTS["parameters"].items():  # scenario, precone_deg, ..., recording, use_numba
             setattr(self, name, start)
+        for name in _OFFSETS:
+            setattr(self, name, 0.0)
         self._sink = None
         self._recording_path = None  # the real path registered in _OPEN_RECORDINGS
         self._rows = []
@@ -402,6 +427,9 @@ class BladeSim(Fmi2Slave):
                 if not math.isfinite(value):
                     raise FmuError(f"fmi2SetReal: parameter {self._describe(vr)} must be a finite number, got "
                                    f"{value!r}; not set")
+                if name in self._offset_names and not abs(value) <= _OFFSET_LIMIT:
+                    raise FmuError(f"fmi2SetReal: parameter {self._describe(vr)} must lie in [-{_OFFSET_LIMIT:g}, "
+                                   f"{_OFFSET_LIMIT:g}], got {value!r}; not set")
                 if name == "azimuth_offset_deg" and not abs(value) <= _AZIMUTH_LIMIT:
                     raise FmuError(f"fmi2SetReal: parameter {self._describe(vr)} must lie in [-{_AZIMUTH_LIMIT:g}, "
                                    f"{_AZIMUTH_LIMIT:g}] deg, got {value!r}; not set")
@@ -429,6 +457,8 @@ class BladeSim(Fmi2Slave):
             if len(value) > _MAX_STRING or "\0" in value:
                 raise FmuError(f"{what}: at most {_MAX_STRING} characters and no NUL, got {len(value)} characters; "
                                "not set")
+            if name == "initial" and value not in _INITIAL:
+                raise FmuError(f"{what} must be '', 'periodic' or 'rest', got {value!r}; not set")
             if name == "induced" and value not in _INDUCED:
                 raise FmuError(f"{what} must be 'initial', 'momentum' or 'none', got {value!r}; not set")
             if name == "recording" and value:
@@ -530,7 +560,7 @@ class BladeSim(Fmi2Slave):
 
     def _initialization_message(self, e: Exception) -> str:
         if isinstance(e, InputError):
-            name = _KEY_PARAMETER.get(e.field)
+            name = _KEY_PARAMETER.get(e.field, e.field if e.field in _OFFSETS else None)
             if name is not None:
                 return f"parameter {self._describe(self._param_vr[name])} = {getattr(self, name)!r}: {e.rule}"
             if e.field == "recording":
@@ -545,6 +575,9 @@ class BladeSim(Fmi2Slave):
     def _build(self):
         if self.induced not in _INDUCED:
             raise InputError("BladeSim", "induced", f"must be 'initial', 'momentum' or 'none', got {self.induced!r}")
+        if self.initial not in _INITIAL:
+            raise InputError("BladeSim", "simulation.initial", f"must be '', 'periodic' or 'rest', got "
+                             f"{self.initial!r}")
         sc = fmu_scenario({n: getattr(self, n) for n in _SCENARIO_PARAMETERS}, self._in, self.resources)
         self._effective = sc
         jit = bool(self.use_numba)
@@ -563,6 +596,7 @@ class BladeSim(Fmi2Slave):
             sim = simulator_for(sc, jit=jit, psi0=psi0, t0=self._t0, induced=self.induced, inputs=self._inputs())
         for w in caught:
             self.log(str(w.message), Fmi2Status.warning)
+        self._apply_offsets(sim)
         model = sim.model
         sim.prepare()  # compiles (or loads) the step now, in initialization, not in the first doStep
         self._identity = self._model_identity(sim)
@@ -571,6 +605,22 @@ class BladeSim(Fmi2Slave):
             self._open_recording(sc, model, sim)
         self._sim = sim
         self._out_cache = None
+
+    def _apply_offsets(self, sim) -> None:
+        """Add the initial_offset parameters to the simulator's initial state (those beyond its n_modes must be 0)."""
+        own = {f"initial_offset.{n}": i for i, n in enumerate(state_names(sim.model.n_modes))}
+        dq = [0.0] * len(own)
+        for name in _OFFSETS:
+            v = getattr(self, name)
+            if name in own:
+                dq[own[name]] = v
+            elif v != 0.0:
+                raise InputError("BladeSim", name, f"must be 0: the model has n_modes = {sim.model.n_modes} "
+                                 f"(states {', '.join(n.split('.', 1)[1] for n in own)})")
+        if any(dq):
+            st = sim.get_state()
+            st[2:] += dq
+            sim.set_state(st)
 
     @staticmethod
     def _model_identity(sim) -> str:

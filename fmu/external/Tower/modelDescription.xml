@@ -96,14 +96,14 @@
       <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="x_fa" valueReference="10" causality="output" variability="continuous" initial="calculated"
-      description="Tower-top displacement, fore-aft (starts at 0)">
-      <Real unit="m"/>
+    <ScalarVariable name="x_fa" valueReference="10" causality="output" variability="continuous" initial="exact"
+      description="Tower-top displacement, fore-aft; its start value (default 0) may be set before initialization">
+      <Real unit="m" start="0"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="v_fa" valueReference="11" causality="output" variability="continuous" initial="calculated"
-      description="Tower-top velocity, fore-aft (starts at 0)">
-      <Real unit="m/s"/>
+    <ScalarVariable name="v_fa" valueReference="11" causality="output" variability="continuous" initial="exact"
+      description="Tower-top velocity, fore-aft; its start value (default 0) may be set before initialization">
+      <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="a_fa" valueReference="12" causality="output" variability="continuous" initial="calculated"
@@ -111,14 +111,14 @@
       <Real unit="m/s2"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="x_ss" valueReference="13" causality="output" variability="continuous" initial="calculated"
-      description="Tower-top displacement, side-side (starts at 0)">
-      <Real unit="m"/>
+    <ScalarVariable name="x_ss" valueReference="13" causality="output" variability="continuous" initial="exact"
+      description="Tower-top displacement, side-side; its start value (default 0) may be set before initialization">
+      <Real unit="m" start="0"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="v_ss" valueReference="14" causality="output" variability="continuous" initial="calculated"
-      description="Tower-top velocity, side-side (starts at 0)">
-      <Real unit="m/s"/>
+    <ScalarVariable name="v_ss" valueReference="14" causality="output" variability="continuous" initial="exact"
+      description="Tower-top velocity, side-side; its start value (default 0) may be set before initialization">
+      <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 16 -->
     <ScalarVariable name="a_ss" valueReference="15" causality="output" variability="continuous" initial="calculated"
@@ -137,12 +137,8 @@
       <Unknown index="16" dependencies="8 10"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies="1 7 9"/>
-      <Unknown index="14" dependencies=""/>
-      <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies="4 8 10"/>
+      <Unknown index="13" dependencies="1 2 3 7 9 11 12"/>
+      <Unknown index="16" dependencies="4 5 6 8 10 14 15"/>
     </InitialUnknowns>
   </ModelStructure>
 
