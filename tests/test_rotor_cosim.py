@@ -114,7 +114,6 @@ def test_identified_rates_converge_to_the_floquet_exponents(rotor_ssp, stability
     assert fine.identified.residual < 1e-2
 
 
-@pytest.mark.slow
 def test_explicit_jacobi_coupling_is_first_order_and_fails_the_check_at_5_ms(rotor_ssp, stability):
     """Jacobi (every FMU from the outputs at t, the inputs held over the step) shifts the antisymmetric lag mode's
     rate by an error proportional to the step: halving 10 -> 5 ms halves it, and at 5 ms it is still beyond the
