@@ -513,16 +513,34 @@ def dof_of(label: str) -> str:
 def rotor_of_scenario(scenario, model: BladeModel | None = None) -> RotorTower:
     """The rotor on its tower of a scenario with a ``[tower]`` table: its blades (``[rotor] blades``) at its
     operating point (``blade_sim.operating.operating_point``: the induced velocity of momentum theory for all the
-    blades)."""
-    from .model import build_model
+    blades). Without ``model``, the blade model of the scenario's blade, options and turbine, shared with the
+    recent scenarios that differ from it only in operating values or the tower (``_scenario_model``)."""
     from .operating import operating_point
 
     if scenario.tower is None:
         raise InputError(scenario.source, "tower", "missing: the rotor-tower model needs a [tower] table")
     if model is None:
-        model = build_model(scenario.blade, scenario.options, scenario.turbine)
+        model = _scenario_model(scenario)
     inputs, _ = operating_point(scenario, model)
     return RotorTower(model=model, inputs=inputs, tower=scenario.tower, n_blades=scenario.n_blades)
+
+
+_MODELS: dict = {}  # the blade models of recent scenarios, by ``blade_sim.sweep._model_key``
+
+
+def _scenario_model(scenario) -> BladeModel:
+    """The blade model of a scenario (its modes and modal matrices built once for the scenarios of a Campbell
+    diagram or a sweep of the tower or the operating point: a model holds no state)."""
+    from .model import build_model
+    from .sweep import _model_key
+
+    key = (_model_key(scenario), scenario.blade.name, scenario.blade.source)
+    model = _MODELS.get(key)
+    if model is None:
+        if len(_MODELS) >= 8:
+            _MODELS.clear()
+        model = _MODELS[key] = build_model(scenario.blade, scenario.options, scenario.turbine)
+    return model
 
 
 def report_lines(name: str, st: RotorStability) -> list[str]:
