@@ -54,6 +54,12 @@ def _cosim(args) -> int:
     return 0
 
 
+def _rotor_check(args) -> int:
+    from .rotor_check import run
+
+    return run(args)
+
+
 def register(sub) -> None:
     fm = sub.add_parser("fmu", help="the FMI 2.0 co-simulation FMU of the blade")
     fsub = fm.add_subparsers(dest="fmu_command", required=True)
@@ -69,6 +75,12 @@ def register(sub) -> None:
     s.add_argument("-o", "--output", default="Mod0Rotor.ssp", metavar="PATH", type=out_file, help="SSP file")
     s.add_argument("--stop", type=float, default=DEFAULTS.experiment["stop"], help="default experiment stop time, s")
     s.set_defaults(func=_ssp)
+    from .rotor_check import add_arguments
+
+    r = fsub.add_parser("rotor-check", help="the co-simulation of the rotor on its tower against its Floquet "
+                        "exponents: identified rates at each communication step and coupling scheme")
+    add_arguments(r)
+    r.set_defaults(func=_rotor_check)
     c = sub.add_parser("cosim", help="co-simulate an SSP (our master, or fmpy's SSP runner)")
     c.add_argument("ssp", help="an .ssp file (e.g. from 'blade-sim fmu ssp') or a co-simulation scenario (.toml)")
     c.add_argument("--step", type=float, default=None, help=f"communication step, s ({DEFAULTS.experiment['step']:g})")

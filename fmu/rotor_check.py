@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["PERTURBATIONS", "ROTOR_SCENARIO", "ModeCheck", "CosimIdentification", "rotor_floquet",
-           "cosim_parameters", "identify_cosim", "convergence", "extrapolated", "convergence_lines", "main"]
+           "cosim_parameters", "identify_cosim", "convergence", "extrapolated", "convergence_lines", "parse_setting",
+           "add_arguments", "run", "main"]
 
 ROTOR_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mod0_rotor_tower.toml"
 # (name, {state name (RotorTower.state_names): change from z0}): the runs, one perturbation each
@@ -311,23 +312,42 @@ def convergence_lines(results, n: int = 5) -> list[str]:
     return lines
 
 
-def main(argv=None) -> int:
-    """``python -m fmu.rotor_check [--ssp FILE] [--steps ...] [--revs N]``: the convergence table."""
-    ap = argparse.ArgumentParser(prog="python -m fmu.rotor_check", description=__doc__.split("\n\n")[0])
+def parse_setting(text: str) -> tuple[str, int]:
+    """``SCHEME[:LOOP_ITERATIONS]`` (e.g. ``gauss-seidel:2``) -> (scheme, iterations), for argparse."""
+    scheme, _, k = text.partition(":")
+    if scheme not in ("jacobi", "gauss-seidel") or not (k or "0").isdigit() or int(k or 0) > 100:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be SCHEME[:N], SCHEME 'jacobi' or 'gauss-seidel', N an "
+                                         "integer in [0, 100] (fixed-point iterations of the added-mass loop)")
+    return scheme, int(k or 0)
+
+
+def add_arguments(ap) -> None:
+    """The options of the convergence study (``blade-sim fmu rotor-check`` and ``python -m fmu.rotor_check``)."""
+    ap.add_argument("scenario", nargs="?", default=str(ROTOR_SCENARIO),
+                    help="the rotor-tower scenario (its blades must be BladeSim.fmu's defaults; default: "
+                         "scenarios/mod0_rotor_tower.toml of a checkout)")
     ap.add_argument("--ssp", help="the rotor SSP (default: build it, fmu.cosim.build_ssp)")
-    ap.add_argument("--steps", type=float, nargs="+", default=list(STEPS), help="communication steps, s")
-    ap.add_argument("--settings", nargs="+", default=[f"{s}:{k}" for s, k in SETTINGS],
-                    help="scheme:loop_iterations, e.g. jacobi:0 gauss-seidel:2")
-    ap.add_argument("--revs", type=int, default=10, help="revolutions per run")
-    a = ap.parse_args(argv)
-    settings = []
-    for s in a.settings:
-        scheme, _, k = s.partition(":")
-        settings.append((scheme, int(k or 0)))
-    st = rotor_floquet()
+    ap.add_argument("--steps", type=float, nargs="+", default=list(STEPS),
+                    help="communication steps, s (each must divide the revolution)")
+    ap.add_argument("--settings", nargs="+", type=parse_setting, default=list(SETTINGS),
+                    metavar="SCHEME[:N]", help="coupling schemes and loop iterations, e.g. jacobi:0 gauss-seidel:2")
+    ap.add_argument("--revs", type=int, default=10, help="revolutions per run (>= 2)")
+
+
+def run(args) -> int:
+    """The convergence study of parsed ``add_arguments`` options: a line per result as it is done, then the table."""
+    from blade_sim.errors import InputError
+
+    st = rotor_floquet(args.scenario)
+    T = 2 * math.pi / st.system.Omega
+    for h in args.steps:
+        if not (h > 0 and abs(round(T / h) * h - T) <= 1e-9 * T):
+            raise InputError("--steps", repr(h), f"must divide the revolution ({T:.9g} s), e.g. {T / 300:g}")
+    if args.revs < 2:
+        raise InputError("--revs", repr(args.revs), "must be an integer >= 2")
     with tempfile.TemporaryDirectory(prefix="rotor_check_ssp_") as tmp:
-        if a.ssp:
-            ssp = Path(a.ssp)
+        if args.ssp:
+            ssp = Path(args.ssp)
         else:
             from .cosim import build_ssp
 
@@ -336,9 +356,17 @@ def main(argv=None) -> int:
         def show(r):
             print(convergence_lines([r])[2], flush=True)
 
-        res = convergence(ssp, steps=a.steps, settings=settings, revolutions=a.revs, stability=st, progress=show)
+        res = convergence(ssp, steps=args.steps, settings=args.settings, revolutions=args.revs, stability=st,
+                          progress=show)
     print("\n".join(convergence_lines(res)))
     return 0
+
+
+def main(argv=None) -> int:
+    """``python -m fmu.rotor_check [SCENARIO] [--ssp FILE] [--steps ...] [--settings ...] [--revs N]``."""
+    ap = argparse.ArgumentParser(prog="python -m fmu.rotor_check", description=__doc__.split("\n\n")[0])
+    add_arguments(ap)
+    return run(ap.parse_args(argv))
 
 
 if __name__ == "__main__":

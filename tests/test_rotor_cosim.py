@@ -124,3 +124,24 @@ def test_explicit_jacobi_coupling_is_first_order_and_fails_the_check_at_5_ms(rot
     e = {h: next(m for m in x.modes if m.label == "antisym lag 1").error for h, x in r.items()}
     assert 1.8 < e[0.01] / e[0.005] < 2.2
     assert not r[0.005].passes(3)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--settings", "euler:1"], "argument --settings: 'euler:1': must be SCHEME[:N]"),
+    (["--settings", "jacobi:-1"], "argument --settings: 'jacobi:-1': must be SCHEME[:N]"),
+    (["--steps", "0.007"], "--steps: 0.007: must divide the revolution (1.5 s)"),
+    (["--revs", "1"], "--revs: 1: must be an integer >= 2"),
+])
+def test_cli_rotor_check_refuses_bad_options_in_one_line(capsys, args, needle):
+    """``blade-sim fmu rotor-check``: a bad option is one line naming it and its rule, exit 2, before any run."""
+    from blade_sim.cli import main
+    from fmu.rotor_check import ROTOR_SCENARIO
+
+    try:
+        rc = main(["fmu", "rotor-check", str(ROTOR_SCENARIO), *args])
+    except SystemExit as e:  # argparse's own errors
+        rc = e.code
+    err = capsys.readouterr().err
+    assert rc == 2 and needle in err, err
+    assert "Traceback" not in err and [ln for ln in err.splitlines() if "error:" in ln] == [
+        next(ln for ln in err.splitlines() if needle in ln)]
