@@ -14,7 +14,7 @@ parameter), the tower's x and v from the co-simulation's outputs. State layout: 
 
 The criterion (issue 14): |zeta_cosim - zeta_Floquet| <= 5 % |zeta_Floquet| + 0.002 (units of Omega) for the
 three least-damped modes (``CosimIdentification.passes``), at a communication step where the step's own effect is
-below that (``convergence``). ``python -m fmu.rotor_check`` runs the convergence study and prints its table.
+below that (``convergence``). ``blade-sim fmu rotor-check`` runs the convergence study and prints its table.
 """
 
 from __future__ import annotations
