@@ -57,6 +57,9 @@ class _Kernels:
         self.jit = model.jit
         self.nb = model.n_states
 
+    def __getstate__(self):  # the entry points are made again on first use after unpickling
+        return {"kd": self.kd, "jit": self.jit, "nb": self.nb}
+
     def _entry(self, f, args):
         return entry_point(f, args) if self.jit else plain(f)
 

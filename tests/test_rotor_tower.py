@@ -266,6 +266,46 @@ def test_rk4_reference_agrees_with_magnus(rated):
     np.testing.assert_allclose(rk.z0, mg.z0, rtol=0, atol=1e-3 * np.max(np.abs(mg.z0)))
 
 
+def test_plain_python_agrees_with_the_compiled_kernels(rated):
+    """The coupled system's kernels (blade_sim.rotor_kernel) in plain Python (a model with jit False: every kernel
+    its plain function) against the compiled ones: the rates and Jacobian (nonlinear and linear blades) and the
+    exponents and periodic solution of a coarse revolution (both Magnus loops), to rounding."""
+    sc, model, inputs = rated
+    tower = Tower(8000.0, 1.7, 0.02, 7000.0, 1.9, 0.01)
+    fast = RotorTower(model, inputs, tower, 2)
+    slow = RotorTower(build_model(sc.blade, sc.options, sc.turbine, jit=False), inputs, tower, 2)
+    rng = np.random.default_rng(5)
+    z = np.concatenate([rng.normal(size=2 * fast.nb) * 0.02, [0.01, -0.02, 0.05, 0.03]])
+    for linear in (False, True):
+        (o1, J1), (o2, J2) = fast.jacobian(0.4, z, linear), slow.jacobian(0.4, z, linear)
+        np.testing.assert_allclose(o2, o1, rtol=0, atol=1e-13 * np.max(np.abs(o1)))
+        np.testing.assert_allclose(J2, J1, rtol=0, atol=1e-13 * np.max(np.abs(J1)))
+    a, b = _quiet(rotor_stability, fast, n_steps=4), _quiet(rotor_stability, slow, n_steps=4)
+    np.testing.assert_allclose(b.z0, a.z0, rtol=0, atol=1e-12 * np.max(np.abs(a.z0)))
+    for kind in ("linear", "linearized"):
+        ra, rb = getattr(a, kind), getattr(b, kind)
+        assert ra.labels == rb.labels
+        assert _match(ra.multipliers, rb.multipliers) < 1e-11
+
+
+def test_scenarios_share_the_blade_model_only_when_its_equations_are_the_same():
+    """rotor_of_scenario builds the blade model once for scenarios that differ only in the tower or the operating
+    point (a Campbell diagram); another model option gives another model, the one build_model makes."""
+    sc = load_scenario(ROTOR)
+    base = rotor_of_scenario(sc)
+    tower = rotor_of_scenario(replace(sc, tower=replace(sc.tower, f_fa=2.5)))
+    wind = rotor_of_scenario(replace(sc, inputs=replace(sc.inputs, V0=1.2 * sc.inputs.V0)))
+    assert tower.model is base.model and wind.model is base.model
+    assert tower.tower.f_fa == 2.5 and wind.inputs.V0 == pytest.approx(1.2 * sc.inputs.V0)
+    options = replace(sc.options, x_A=0.02 * sc.blade.length)
+    other = rotor_of_scenario(replace(sc, options=options))
+    assert other.model is not base.model
+    fresh = RotorTower(build_model(sc.blade, options, sc.turbine), other.inputs, other.tower, other.n_blades)
+    z = np.concatenate([np.full(2 * base.nb, 0.01), [0.01, -0.02, 0.05, 0.03]])
+    np.testing.assert_array_equal(other.jacobian(0.9, z)[1], fresh.jacobian(0.9, z)[1])
+    assert np.max(np.abs(other.jacobian(0.9, z)[1] - base.jacobian(0.9, z)[1])) > 1e-3
+
+
 def test_cli_stability_json_of_the_rotor_on_its_tower(cli):
     rc, out, err = cli("stability", ROTOR, "--json")
     assert rc == 0, err
