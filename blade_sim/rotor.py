@@ -7,11 +7,12 @@ inputs), at constant rotor speed. The state, stated once, with ' = d/dpsi and bl
 
 The algebraic loop is solved exactly: at fixed states the blades' rates and hub forces are affine in the hub
 acceleration a, F = F0 + D a (D from the model's own right-hand side at a = 0 and at unit a), so that
-(diag(m) - D) a = F0 - k x - c v. Nothing of the blade equations is repeated: the model's compiled ``rhs``,
-``rhs_jac`` and ``outputs`` are called per blade. Eq. 29 on the coupled fundamental matrix gives the periodic
-solution, Eqs. 30-34 the linearized system; Floquet exponents labelled by participation (sym/antisym for two
-blades, per blade otherwise, and the tower modes). The Jacobian's chain rule, the linear system's definition and
-the labels: docs/rotor.md.
+(diag(m) - D) a = F0 - k x - c v. Nothing of the blade equations is repeated: the model's compiled right-hand side
+and outputs are called per blade, and the coupled system's rates, Jacobian and Magnus monodromies are compiled
+around them (``blade_sim.rotor_kernel``; plain Python when the model's ``jit`` is False). Eq. 29 on the coupled
+fundamental matrix gives the periodic solution, Eqs. 30-34 the linearized system; Floquet exponents labelled by
+participation (sym/antisym for two blades, per blade otherwise, and the tower modes). The Jacobian's chain rule, the
+linear system's definition and the labels: docs/rotor.md.
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ from .floquet import FloquetResult, floquet
 from .model import BladeModel, Inputs
 from .model.jit import entry_point, plain
 from .model.kernel import rhs as _rhs
-from .model.kernel import rhs_jac as _rhs_jac
 from .model.outputs import outputs as _outputs
 from .model.signals import Input, Output
 from .stability import DOF_NAMES, mode_groups
@@ -50,7 +50,7 @@ class _Kernels:
     """The compiled kernels of one blade model: the model's own (``loads``, one blade at a time) and the coupled
     system's (``blade_sim.rotor_kernel``), as entry points for their argument types made on first use (no typing of
     the kernel data per call), or their plain-Python versions when the model's ``jit`` is False. One per model
-    (``kernels_of``)."""
+    (``_kernels_of``)."""
 
     def __init__(self, model: BladeModel):
         self.kd = model.data
@@ -70,11 +70,6 @@ class _Kernels:
     @cached_property
     def rhs(self):
         return self._entry(_rhs, (0.0, np.zeros(self.nb), Inputs().vector(0.0), 0.0, self.kd))
-
-    @cached_property
-    def rhs_jac(self):
-        n = self.nb
-        return self._entry(_rhs_jac, (0.0, np.zeros(n), Inputs().vector(0.0), 0.0, self.kd, np.empty((n, n))))
 
     @cached_property
     def outputs(self):
@@ -115,7 +110,7 @@ class _Kernels:
 _KERNELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def kernels_of(model: BladeModel) -> _Kernels:
+def _kernels_of(model: BladeModel) -> _Kernels:
     """The kernels of ``model`` (made once per model: RotorTowers of one model share them)."""
     k = _KERNELS.get(model)
     if k is None:
@@ -140,7 +135,7 @@ class RotorTower:
         B = self.n_blades
         if isinstance(B, bool) or not isinstance(B, (int, np.integer)) or not 1 <= B <= 100:
             raise InputError("rotor", "blades", f"must be an integer in [1, 100], got {B!r}")
-        object.__setattr__(self, "_k", kernels_of(self.model))
+        object.__setattr__(self, "_k", _kernels_of(self.model))
         object.__setattr__(self, "_u0", self.inputs.vector(0.0))
         t = self.tower
         object.__setattr__(self, "_tw", np.array([t.mass, t.stiffness, t.damping], dtype=float))
