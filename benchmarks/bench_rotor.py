@@ -78,7 +78,7 @@ def main(argv=None) -> int:
     _report.add_arguments(ap)
     a = ap.parse_args(argv)
     _report.ensure_importable()
-    from blade_sim.model import BACKEND, build_model
+    from blade_sim.model import build_model
     from blade_sim.rotor import rotor_of_scenario, rotor_stability
     from blade_sim.scenario import load_scenario
 
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
         st = rotor_stability(system)  # warm-up: the compiled kernels load from numba's cache
         rotor_stability(system, linearized=False)
         r, few = a.repeats, min(3, a.repeats)
-        rep.note("kernel backend", BACKEND)
+        rep.note("kernel backend", _report.kernel_backend())
         rep.note("states", system.n_states)
         rep.note("Magnus steps per revolution (with the shadow sectors' refinement)", st.n_steps)
         rep.note("pool start method", multiprocessing.get_start_method())
