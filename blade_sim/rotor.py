@@ -22,6 +22,7 @@ import warnings
 import weakref
 from dataclasses import dataclass, field
 from functools import cached_property
+from types import MappingProxyType
 
 import numpy as np
 
@@ -229,7 +230,11 @@ class RotorTower:
     # --- labels
     def groups(self):
         """Mode groups (label -> (displacement indices, rate indices)) in the coordinates of ``floquet``'s
-        labelling (``label_transform``), and their frequency hints (per rev)."""
+        labelling (``label_transform``), and their frequency hints (per rev); read-only, made once per system (so
+        that ``floquet`` parses them once)."""
+        cached = self.__dict__.get("_groups")
+        if cached is not None:
+            return cached
         bgroups, bhints = mode_groups(self.model)
         groups, hints = {}, {}
         names = ("sym", "antisym") if self.n_blades == 2 else tuple(f"blade {b + 1}" for b in range(self.n_blades))
@@ -242,7 +247,14 @@ class RotorTower:
         for d, name in ((_FA, "tower fa"), (_SS, "tower ss")):
             groups[name] = ((self.i_x + d,), (self.i_x + 2 + d,))
             hints[name] = float(w[d])
-        return groups, hints
+        cached = (MappingProxyType(groups), MappingProxyType(hints))
+        object.__setattr__(self, "_groups", cached)
+        return cached
+
+    def __getstate__(self):  # the read-only label groups are made again after unpickling
+        state = dict(self.__dict__)
+        state.pop("_groups", None)
+        return state
 
     def label_transform(self) -> np.ndarray:
         """The orthogonal T of the labelling coordinates y = T z: for two blades (q_1 + q_2)/sqrt 2 and
