@@ -26,7 +26,8 @@ from .model.outputs import outputs, outputs_into
 from .model.signals import OUTPUTS, Input
 
 __all__ = ["DIVERGENCE_LIMIT", "METHODS", "workspace", "integrate", "step_outputs", "outputs_at", "rk4_fundamental",
-           "mesh", "expm", "magnus_linear", "magnus_linearized", "GAUSS_NODES"]
+           "mesh", "expm", "magnus_linear", "magnus_linearized", "GAUSS_NODES", "small_matmul", "magnus_exponent",
+           "magnus_linear_parts", "magnus_exponent_of"]
 
 DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
 _N_OUT = len(OUTPUTS)  # the outputs' part of a row of ``integrate``
@@ -367,7 +368,7 @@ def mesh(psi0: float, n_steps: int, kd) -> np.ndarray:
 
 
 @kernel(inline=False)
-def _mm(A, B):
+def small_matmul(A, B):
     """A @ B for small dense matrices (loops: no BLAS call overhead for a 6 x 6 in the compiled integrator)."""
     n, m, p = A.shape[0], A.shape[1], B.shape[1]
     C = np.zeros((n, p))
@@ -422,9 +423,9 @@ def expm(M):
         nrm *= 0.5
         s += 1
     X *= 0.5 ** s
-    X2 = _mm(X, X)
-    X3 = _mm(X2, X)
-    X4 = _mm(X3, X)
+    X2 = small_matmul(X, X)
+    X3 = small_matmul(X2, X)
+    X4 = small_matmul(X3, X)
     I = np.eye(n)
     f = np.empty(13)  # 1 / k!
     f[0] = 1.0
@@ -432,9 +433,9 @@ def expm(M):
         f[k] = f[k - 1] / k
     E = f[12] * I  # sum_k X^k / k! = B0 + X4 (B1 + X4 (B2 + X4 B3)), B_j = sum_i f[4j + i] X^i, B3 = f[12] I
     for j in range(2, -1, -1):
-        E = f[4 * j] * I + f[4 * j + 1] * X + f[4 * j + 2] * X2 + f[4 * j + 3] * X3 + _mm(X4, E)
+        E = f[4 * j] * I + f[4 * j + 1] * X + f[4 * j + 2] * X2 + f[4 * j + 3] * X3 + small_matmul(X4, E)
     for _ in range(s):
-        E = _mm(E, E)
+        E = small_matmul(E, E)
     for i in range(n):  # undo the balancing: exp(M) = D exp(D^-1 M D) D^-1
         for j in range(n):
             E[i, j] *= d[i] / d[j]
@@ -447,23 +448,23 @@ GAUSS_NODES = (_C1, _C2)
 
 
 @kernel
-def _omega(A1, A2, tau, h):
+def magnus_exponent(A1, A2, tau, h):
     """Fourth-order Magnus exponent over [0, tau] of A(s) linear through A1 = A(c1 h), A2 = A(c2 h): with
     A(s) = a + b s, Omega = a tau + b tau^2 / 2 - tau^3 / 12 [a, b] (tau = h: the classical two-point Gauss form)."""
-    a, b, c = _linear_parts(A1, A2, h)
-    return _omega_of(a, b, c, tau)
+    a, b, c = magnus_linear_parts(A1, A2, h)
+    return magnus_exponent_of(a, b, c, tau)
 
 
 @kernel
-def _linear_parts(A1, A2, h):
+def magnus_linear_parts(A1, A2, h):
     """a, b of A(s) = a + b s through the Gauss points, and their commutator [a, b]."""
     b = (A2 - A1) / ((_C2 - _C1) * h)
     a = A1 - _C1 * h * b
-    return a, b, _mm(a, b) - _mm(b, a)
+    return a, b, small_matmul(a, b) - small_matmul(b, a)
 
 
 @kernel
-def _omega_of(a, b, c, tau):
+def magnus_exponent_of(a, b, c, tau):
     return a * tau + b * (0.5 * tau * tau) - (tau ** 3 / 12.0) * c
 
 
@@ -497,11 +498,11 @@ def magnus_linear(mesh, t0, u, kd):
                 trace += 0.5 * h * L[i, i]
                 for j in range(n):
                     A[i, j] = L[i, j]
-        a_, b_, c_ = _linear_parts(A1, A2, h)
-        sub[k, 0] = expm(_omega_of(a_, b_, c_, _C1 * h))
-        sub[k, 1] = expm(_omega_of(a_, b_, c_, _C2 * h))
-        sub[k, 2] = expm(_omega_of(a_, b_, c_, h))
-        M = _mm(sub[k, 2], M)
+        a_, b_, c_ = magnus_linear_parts(A1, A2, h)
+        sub[k, 0] = expm(magnus_exponent_of(a_, b_, c_, _C1 * h))
+        sub[k, 1] = expm(magnus_exponent_of(a_, b_, c_, _C2 * h))
+        sub[k, 2] = expm(magnus_exponent_of(a_, b_, c_, h))
+        M = small_matmul(sub[k, 2], M)
     return M, sub, trace
 
 
@@ -534,7 +535,7 @@ def magnus_linearized(mesh, t0, u, kd, y0, sub, orbit):
             rhs_jac(ps, qg, uk, 1.0, kd, A1 if g == 0 else A2)
         for i in range(n):
             trace += 0.5 * h * (A1[i, i] + A2[i, i])
-        Phi = _mm(expm(_omega(A1, A2, h, h)), Phi)
+        Phi = small_matmul(expm(magnus_exponent(A1, A2, h, h)), Phi)
         if not given:
             y = np.dot(sub[k, 2], y)
     return Phi, trace, starts

@@ -134,42 +134,42 @@ def pitch_rate_jobs(V, precones) -> dict:
 
 
 def _plot_chord(rows, path):
-    from .plotting import _finish, _pyplot, _save
+    from .plotting import finish_axes, pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     ax[0].plot(rows[:, 0], rows[:, 7], "o-", label="flap zeta, linear (this model)")
     ax[0].plot(rows[:, 0], rows[:, 2], "s--", label="-gamma/16 (rigid hinged blade)")
     ax[0].axhline(-1.0, color="k", ls=":", lw=1, label="the paper's 'close to minus one'")
-    _finish(ax[0], "chord scale (x Mod-0 reconstruction)", "zeta / Omega", "flap, trimmed to 133 kW at 0.10", 8)
+    finish_axes(ax[0], "chord scale (x Mod-0 reconstruction)", "zeta / Omega", "flap, trimmed to 133 kW at 0.10", 8)
     ax[1].plot(rows[:, 0], rows[:, 5], "o-", label="C_L at 0.75 R")
     ax[1].plot(rows[:, 0], rows[:, 3] / 10, "s--", label="theta_GS / 10 deg")
-    _finish(ax[1], "chord scale", "", "the trim: lift coefficient and pitch", 8)
-    return _save(fig, path)
+    finish_axes(ax[1], "chord scale", "", "the trim: lift coefficient and pitch", 8)
+    return save_figure(fig, path)
 
 
 def _plot_rk4(rows, path):
-    from .plotting import _finish, _pyplot, _save
+    from .plotting import finish_axes, pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.6))
     ax.plot(rows[:, 0], rows[:, 1], "o-", label="torsion zeta, RK4 transition matrix")
     ax.plot(rows[:, 0], rows[:, 2] + rows[:, 4], "x--", label="converged + n ln|R(i omega h)| / 2 pi")
     ax.axhline(rows[0, 2], color="C2", lw=1, label=f"converged (Magnus) {rows[0, 2]:+.4f}")
     ax.axhline(-1.0, color="k", ls=":", lw=1, label="-1")
-    _finish(ax, "RK4 steps per revolution", "zeta / Omega", "torsion: numerical damping of RK4", 8)
-    return _save(fig, path)
+    finish_axes(ax, "RK4 steps per revolution", "zeta / Omega", "torsion: numerical damping of RK4", 8)
+    return save_figure(fig, path)
 
 
 def _plot_torsion(V, cols, path):
-    from .plotting import _finish, _pyplot, _save
+    from .plotting import finish_axes, pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.6))
     for k, (name, z) in enumerate(cols.items()):
         ax.plot(V, z, "o-" if "pitch-rate" in name else "--", color=f"C{k // 2}", ms=3, label=name)
-    _finish(ax, "V0 / (Omega R)", "torsion zeta / Omega", "torsion, beta_p = 7 deg, x_A/l = 0.001", 7)
-    return _save(fig, path)
+    finish_axes(ax, "V0 / (Omega R)", "torsion zeta / Omega", "torsion, beta_p = 7 deg, x_A/l = 0.001", 7)
+    return save_figure(fig, path)
 
 
 def section(case, out: Path, V, precones, results: dict, sw: dict, quick: bool) -> list[str]:

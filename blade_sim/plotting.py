@@ -6,10 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_modes", "plot_sweep", "plot_campbell"]
+__all__ = ["plot_modes", "plot_sweep", "plot_campbell", "pyplot", "save_figure", "finish_axes"]
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (files only, no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -20,7 +21,7 @@ def _pyplot():
 
 def plot_modes(modes, path: str | Path, title: str | None = None) -> Path:
     """Draw the flap, lag and torsion mode shapes of a RotatingModes result (tip value 1) to a PNG file."""
-    plt = _pyplot()
+    plt = pyplot()
     from .modes import DOFS
 
     xb = np.linspace(0.0, 1.0, 201)
@@ -48,7 +49,7 @@ def plot_modes(modes, path: str | Path, title: str | None = None) -> Path:
 def plot_response(result, Omega: float, path: str | Path, title: str | None = None) -> Path:
     """Tip flap and lag deflections against azimuth, one line per revolution (the settling shows), and the root
     moments of the last revolution by force summation and by moment-curvature (nondimensional, M_b Omega^2 l^2)."""
-    plt = _pyplot()
+    plt = pyplot()
     t = result.t
     psi = Omega * (t - t[0])
     rev = np.maximum(np.floor(psi / (2 * np.pi) - 1e-9), 0).astype(int)  # the end of a revolution belongs to it
@@ -96,7 +97,7 @@ def plot_response(result, Omega: float, path: str | Path, title: str | None = No
 
 def plot_sweep(res, path: str | Path, title: str | None = None) -> Path:
     """zeta (units of Omega) of every mode against the swept parameter, linear dashed, linearized solid."""
-    plt = _pyplot()
+    plt = pyplot()
     x = res.values()
     labels = res.labels()
     fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * max(1, len(labels)), 4), squeeze=False)
@@ -125,7 +126,7 @@ def plot_campbell(c, path: str | Path, damping: str = "ratio", max_hz: float | N
     value with the harmonics 1P .. ``harmonics``P (nP = n Omega / (2 pi)), and below it the damping, ``damping``
     "ratio" (-zeta / |lambda|) or "zeta" (units of Omega); linearized solid, linear dashed. max_hz: the frequency
     axis' top (default: above the highest mode and harmonic)."""
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.lines import Line2D
 
     x = c.values
@@ -181,7 +182,8 @@ def plot_campbell(c, path: str | Path, damping: str = "ratio", max_hz: float | N
     return path
 
 
-def _save(fig, path):
+def save_figure(fig, path):
+    """Lay out, write (PNG) and close a figure; returns the path."""
     path = Path(path)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -193,7 +195,7 @@ def _save(fig, path):
 
 def plot_trim(tc, tc0, path):
     """Fig. 4: collective pitch for constant power against V0/(Omega R); untrimmable points marked."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(tc.V0_bar, np.degrees(tc.theta_GS), "-o", ms=3, label="momentum inflow (trim)")
     ax.plot(tc0.V0_bar, np.degrees(tc0.theta_GS), "--", label="no induced velocity (comparison)")
@@ -201,11 +203,11 @@ def plot_trim(tc, tc0, path):
     if bad.any():
         ax.plot(tc.V0_bar[bad], np.zeros(bad.sum()), "rx", label="untrimmable (Betz): max power below 133 kW")
     ax.axvline(0.10, color="0.6", lw=0.7, ls=":")
-    _finish(ax, "V0 / (Omega R)", "theta_GS (deg)", "Fig. 4: constant-power (133 kW) trim, rigid blade", 8)
-    return _save(fig, path)
+    finish_axes(ax, "V0 / (Omega R)", "theta_GS (deg)", "Fig. 4: constant-power (133 kW) trim, rigid blade", 8)
+    return save_figure(fig, path)
 
 
-def _finish(ax, xlabel, ylabel, title, fontsize):
+def finish_axes(ax, xlabel, ylabel, title, fontsize):
     """The zero line, labels, title, grid and legend of a paper figure's axes."""
     ax.axhline(0, color="0.6", lw=0.7)
     ax.set_xlabel(xlabel)
@@ -217,31 +219,31 @@ def _finish(ax, xlabel, ylabel, title, fontsize):
 
 def plot_paper_fig5(rows, path):
     """Fig. 5: zeta of flap, lag, torsion against x_A/l (trimmed)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for ax, (i, name) in zip(axes, ((1, "flap"), (3, "lag"), (5, "torsion"))):
         ax.plot(rows[:, 0], rows[:, i], "--o", ms=3, label="linear")
         ax.plot(rows[:, 0], rows[:, i + 1], "-s", ms=3, label="linearized")
-        _finish(ax, "x_A / l", "zeta / Omega", name, 8)
+        finish_axes(ax, "x_A / l", "zeta / Omega", name, 8)
     fig.suptitle("Fig. 5: effect of the aerodynamic offset, V0/(Omega R) = 0.10, trimmed")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_paper_lag(rows, precones, path, what):
     """Figs. 6-7: lag zeta against V0/(Omega R) for several precones, linear and linearized."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
     for k, b in enumerate(precones):
         c = f"C{k}"
         ax.plot(rows[:, 0], rows[:, 1 + 2 * k], "--", color=c, label=f"beta_p = {b} deg, linear")
         ax.plot(rows[:, 0], rows[:, 2 + 2 * k], "-", color=c, marker="o", ms=3, label=f"beta_p = {b} deg, linearized")
-    _finish(ax, "V0 / (Omega R)", "lag zeta / Omega", f"lag stability, {what}", 7)
-    return _save(fig, path)
+    finish_axes(ax, "V0 / (Omega R)", "lag zeta / Omega", f"lag stability, {what}", 7)
+    return save_figure(fig, path)
 
 
 def plot_paper_fig8(resp, path):
     """Fig. 8: steady-state flap and lag tip responses for shadow amplitudes A."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     for A in (0.0, 0.5, 1.0):
         r = resp[("fig8", A)]
@@ -255,12 +257,12 @@ def plot_paper_fig8(resp, path):
         ax.legend(fontsize=8)
     fig.suptitle("Fig. 8: tower shadow and the steady-state response (beta_p = 7 deg, x_A/l = 0.001, "
                  "V0/(Omega R) = 0.10, theta_GS = 0, 30 deg sector)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_paper_cyclic(rows, path_out, path_in):
     """Figs. 9-10: cyclic root moments against V0/(Omega R), theta_GS = 0 and trimmed, with and without shadow."""
-    plt = _pyplot()
+    plt = pyplot()
     V = rows[:, 0]
     for path, off, name in ((path_out, 0, "out-of-plane dMy"), (path_in, 1, "in-plane dMz")):
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.3), sharey=True)
@@ -275,5 +277,5 @@ def plot_paper_cyclic(rows, path_out, path_in):
             ax.legend(fontsize=7)
         axes[0].set_ylabel("cyclic moment / (M_b Omega^2 l^2)")
         fig.suptitle(f"Fig. {9 if off == 0 else 10}: {name} cyclic root moment")
-        _save(fig, path)
+        save_figure(fig, path)
     return path_out

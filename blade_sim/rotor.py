@@ -535,16 +535,16 @@ def rotor_of_scenario(scenario, model: BladeModel | None = None) -> RotorTower:
     return RotorTower(model=model, inputs=inputs, tower=scenario.tower, n_blades=scenario.n_blades)
 
 
-_MODELS: dict = {}  # the blade models of recent scenarios, by ``blade_sim.sweep._model_key``
+_MODELS: dict = {}  # the blade models of recent scenarios, by ``blade_sim.scenario.model_key``
 
 
 def _scenario_model(scenario) -> BladeModel:
     """The blade model of a scenario (its modes and modal matrices built once for the scenarios of a Campbell
     diagram or a sweep of the tower or the operating point: a model holds no state)."""
     from .model import build_model
-    from .sweep import _model_key
+    from .scenario import model_key
 
-    key = (_model_key(scenario), scenario.blade.name, scenario.blade.source)
+    key = (model_key(scenario), scenario.blade.name, scenario.blade.source)
     model = _MODELS.get(key)
     if model is None:
         if len(_MODELS) >= 8:

@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .integrators import GAUSS_NODES, _linear_parts, _mm, _omega, _omega_of, expm
+from .integrators import GAUSS_NODES, expm, magnus_exponent, magnus_exponent_of, magnus_linear_parts, small_matmul
 from .model.jit import kernel
 from .model.kernel import RIGID, inverse_mass, rigid_aero_into
 from .model.kernel import rhs_into as blade_rhs_into
@@ -320,12 +320,12 @@ def magnus_linear(mesh, B, u0, tower, kd, stages):
                 trace += 0.5 * h * A0[i, i]
                 for j in range(n):
                     A[i, j] = A0[i, j]
-        a_, b_, c_ = _linear_parts(A1, A2, h)
+        a_, b_, c_ = magnus_linear_parts(A1, A2, h)
         if stages:
-            sub[k, 0] = expm(_omega_of(a_, b_, c_, _C1 * h))
-            sub[k, 1] = expm(_omega_of(a_, b_, c_, _C2 * h))
-        sub[k, 2] = expm(_omega_of(a_, b_, c_, h))
-        M = _mm(sub[k, 2], M)
+            sub[k, 0] = expm(magnus_exponent_of(a_, b_, c_, _C1 * h))
+            sub[k, 1] = expm(magnus_exponent_of(a_, b_, c_, _C2 * h))
+        sub[k, 2] = expm(magnus_exponent_of(a_, b_, c_, h))
+        M = small_matmul(sub[k, 2], M)
     return M, sub, trace
 
 
@@ -353,6 +353,6 @@ def magnus_linearized(mesh, B, u0, tower, kd, y0, sub):
             jacobian_into(a + (_C1 if g == 0 else _C2) * h, zg, 1.0, B, tower, kd, w, out, A1 if g == 0 else A2)
         for i in range(n):
             trace += 0.5 * h * (A1[i, i] + A2[i, i])
-        Phi = _mm(expm(_omega(A1, A2, h, h)), Phi)
+        Phi = small_matmul(expm(magnus_exponent(A1, A2, h, h)), Phi)
         y = np.dot(sub[k, 2], y)
     return Phi, trace

@@ -172,9 +172,9 @@ def _resonances(sw: TowerSweep, mass: float) -> dict:
 def plot_tower_sweep(sw: TowerSweep, path) -> Path:
     """Lag zeta against the tower frequency, one panel a mass: both halves (linear solid, linearized dashed), the
     isolated blade's as a line with its tolerance band, shaded where the isolated zeta is off, the resonances."""
-    from .plotting import _pyplot, _save
+    from .plotting import pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     ms = sw.masses
     fig, axes = plt.subplots(1, len(ms), figsize=(5.2 * len(ms), 4.6), sharey=True, squeeze=False)
     iso, isoN = sw.isolated["lag 1"][:2]
@@ -205,7 +205,7 @@ def plot_tower_sweep(sw: TowerSweep, path) -> Path:
     axes[0, 0].legend(fontsize=7, loc="lower right")
     fig.suptitle(f"Lag zeta of the rotor on its tower and of the isolated blade; shaded: off by more than "
                  f"{100 * sw.tolerance:.0f} %, grey band: within it", fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def section(case, out: Path, *, quick: bool = False) -> list[str]:

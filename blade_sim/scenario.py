@@ -15,6 +15,8 @@ import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from .blade import Blade, blade_from_dict, load_blade, resolve_blade_path
 from .constants import PAPER, TurbineConstants
 from .errors import InputError, read_toml
@@ -24,7 +26,7 @@ from .model.signals import signal
 from .tower import TOWER_KEYS, Tower, check_value
 
 __all__ = ["Scenario", "load_scenario", "load_blade_or_scenario", "scenario_from_dict", "scenario_toml",
-           "scenario_name", "plain_stem"]
+           "scenario_name", "plain_stem", "model_key"]
 
 MAX_SAMPLES = 5_000_000  # output samples of a run: its table then takes at most 0.84 GB
 MAX_SUBSTEPS = 2_000_000_000  # integrator steps of a run: hours at most
@@ -330,3 +332,17 @@ def scenario_toml(data: dict) -> str:
             for item in v:
                 lines += ["", f"[[{k}]]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in item.items()]
     return "\n".join(lines) + "\n"
+
+
+def model_key(sc) -> str:
+    """What the equations of a scenario depend on besides its operating values, as a digest: the blade's station
+    data and scalars, the model options and the turbine constants (a V0, pitch or inclination sweep shares one
+    model)."""
+    import hashlib
+
+    b = sc.blade
+    h = hashlib.blake2b(digest_size=16)
+    for f in ("r",) + tuple(b.FIELDS):
+        h.update(np.ascontiguousarray(getattr(b, f), dtype=float).tobytes())
+    h.update(repr((b.hub_offset, b.precone, sc.options, sc.turbine)).encode())
+    return h.hexdigest()

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, NumericalError, read_toml
+from .scenario import model_key
 
 __all__ = ["SweepResult", "sweep", "parse_sweep", "scenario_with", "analyze_point", "analyze_points", "SWEEP_NAMES",
            "CROSSING_WARN"]
@@ -74,20 +75,6 @@ def scenario_with(text: str, source: str, name: str, value, data: dict | None = 
     return scenario_from_dict(data, source, text, Path(source).parent)
 
 
-def _model_key(sc) -> str:
-    """What the equations of a scenario depend on besides its operating values, as a digest: the blade's station
-    data and scalars, the model options and the turbine constants (a V0, pitch or inclination sweep shares one
-    model)."""
-    import hashlib
-
-    b = sc.blade
-    h = hashlib.blake2b(digest_size=16)
-    for f in ("r",) + tuple(b.FIELDS):
-        h.update(np.ascontiguousarray(getattr(b, f), dtype=float).tobytes())
-    h.update(repr((b.hub_offset, b.precone, sc.options, sc.turbine)).encode())
-    return h.hexdigest()
-
-
 def _cache():
     """The models and rigid rotors of recent sweep points in this process (a few; forked workers inherit them)."""
     if len(_MODELS) > 16:
@@ -122,7 +109,7 @@ def analyze_point(text: str, source: str, name: str, value: float, trimmed: bool
     row = {"value": float(value), "V0_over_tip_speed": sc.inputs.V0 / sc.turbine.tip_speed,
            "theta_GS_deg": math.degrees(sc.inputs.theta_GS), "speed_rpm": sc.turbine.Omega * 30.0 / math.pi,
            "system": "blade" if sc.tower is None else "rotor-tower", "trim": "untrimmed", "notes": []}
-    key = _model_key(sc) if _models is not None else None
+    key = model_key(sc) if _models is not None else None
     if trimmed:
         rotor = None
         if key is not None:  # the rigid rotor of the point's blade, precone and turbine
