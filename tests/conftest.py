@@ -90,3 +90,19 @@ def cli(capsys):
         return rc, out, err
 
     return run
+
+
+@pytest.fixture(scope="module")
+def axisymmetric():
+    """The rated blade (scenarios/mod0_rated.toml, N = 1) in axisymmetric inflow: no shear, shadow, inclination or
+    gravity; (model, operating-point inputs)."""
+    from dataclasses import replace
+
+    from blade_sim.model import build_model
+    from blade_sim.operating import operating_point
+    from blade_sim.scenario import load_scenario
+
+    sc = load_scenario(ROOT / "scenarios" / "mod0_rated.toml")
+    sc = replace(sc, inputs=replace(sc.inputs, shear_exponent=0.0, inclination=0.0))
+    model = build_model(sc.blade, replace(sc.options, gravity=False, shadow_amplitude=0.0), sc.turbine)
+    return model, operating_point(sc, model)[0]

@@ -11,32 +11,19 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.optimize
 
-from blade_sim.model import build_model
-from blade_sim.operating import operating_point
 from blade_sim.rotor import RotorTower, rotor_stability
-from blade_sim.scenario import load_scenario
 from blade_sim.tower import Tower
 
 RATED = Path(__file__).resolve().parents[1] / "scenarios" / "mod0_rated.toml"
 B = 3
 STEPS = 192  # Magnus steps a revolution: the exponents' step error (h^4) about 4e-10 in zeta here
 AZIMUTHS = (0.1, 1.0, 2.2, 4.0, 5.5)
-
-
-@pytest.fixture(scope="module")
-def axisymmetric():
-    """The rated blade (N = 1) in axisymmetric inflow: no shear, shadow, inclination or gravity."""
-    sc = load_scenario(RATED)
-    sc = replace(sc, inputs=replace(sc.inputs, shear_exponent=0.0, inclination=0.0))
-    model = build_model(sc.blade, replace(sc.options, gravity=False, shadow_amplitude=0.0), sc.turbine)
-    return model, operating_point(sc, model)[0]
 
 
 def _coleman(system: RotorTower, psi: float):

@@ -173,15 +173,6 @@ def test_rigid_blades_limit():
     np.testing.assert_allclose(e2 / e3, 10.0, rtol=0.15)
 
 
-@pytest.fixture(scope="module")
-def axisymmetric():
-    """The rated blade in axisymmetric inflow: no shear, shadow, inclination or gravity."""
-    sc = load_scenario(RATED)
-    sc = replace(sc, inputs=replace(sc.inputs, shear_exponent=0.0, inclination=0.0))
-    model = build_model(sc.blade, replace(sc.options, gravity=False, shadow_amplitude=0.0), sc.turbine)
-    return model, operating_point(sc, model)[0]
-
-
 def test_two_blades_split_into_symmetric_and_antisymmetric(axisymmetric):
     """Two identical blades on a tower in axisymmetric inflow: the symmetric motion couples with fore-aft only, the
     antisymmetric with side-side only. The participations show it (linear and linearized); the symmetric half is one
