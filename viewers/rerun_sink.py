@@ -110,13 +110,12 @@ class RerunSink:
         self._buf, self._buf_wall = [], 0.0  # (the run's index of its first sample, a SampleBatch); when buffered
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
         bp = blueprint(self.display_scale, info.length + info.hub_offset, info.hub_height)
-        sinks = []
-        if self.path is not None:
-            sinks.append(rr.FileSink(self.path))
+        spawned = f"rerun+http://127.0.0.1:{self.port}/proxy"
+        sinks = [rr.FileSink(self.path)] if self.path is not None else []
         if self.spawn:
             rr.spawn(port=self.port, connect=False, recording=rec)
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{self.port}/proxy"))
-        if self.connect and not (self.spawn and self.connect == f"rerun+http://127.0.0.1:{self.port}/proxy"):
+            sinks.append(rr.GrpcSink(spawned))
+        if self.connect and not (self.spawn and self.connect == spawned):
             sinks.append(rr.GrpcSink(self.connect))
         rec.set_sinks(*sinks, default_blueprint=bp)
         self.rec = rec
