@@ -135,9 +135,13 @@ def plot_campbell(c, path: str | Path, damping: str = "ratio", max_hz: float | N
     styles = {"linearized": ("-", "o"), "linear": ("--", None)}
     kinds = sorted(c.kinds, key=lambda k: k != "linearized")  # the linearized system first, when computed
     rev = c.rev_hz()
-    f_top = max_hz
-    if f_top is None:
-        f_all = np.concatenate([c.hz(k).ravel() for k in kinds] + [harmonics * rev])
+    f_top, off_scale = max_hz, []
+    if f_top is None:  # above the harmonics and the modes among them; a mode far above them named at the top
+        hz = np.nanmin(np.stack([c.hz(k) for k in kinds]), axis=(0, 1)) if len(x) else np.zeros(0)
+        gap = 1.5 * harmonics * float(np.nanmax(rev, initial=0.0))
+        off_scale = [m for m in range(len(c.labels)) if np.isfinite(hz[m]) and hz[m] > gap]
+        keep = [m for m in range(len(c.labels)) if m not in off_scale]
+        f_all = np.concatenate([c.hz(k)[:, keep].ravel() for k in kinds] + [harmonics * rev])
         f_top = 1.08 * float(np.nanmax(f_all, initial=0.0)) if np.any(np.isfinite(f_all)) else 1.0
     for n in range(1, harmonics + 1):
         y = n * rev
@@ -159,6 +163,10 @@ def plot_campbell(c, path: str | Path, damping: str = "ratio", max_hz: float | N
             d = c.damping_ratio(k)[:, m] if damping == "ratio" else c.zeta[k][:, m]
             ad.plot(x, d, ls=ls, marker=mk, ms=3, color=col, lw=1.6 if ls == "-" else 1.1)
     af.set_ylim(0.0, f_top)
+    if off_scale:
+        af.text(0.01, 0.98, "off the scale (--max-hz to show): " + ", ".join(
+            f"{c.labels[m]} {np.nanmedian(c.hz(kinds[0])[:, m]):.3g} Hz" for m in off_scale), transform=af.transAxes,
+            ha="left", va="top", fontsize=9, color="0.25")
     af.set_ylabel("frequency (Hz)")
     ad.axhline(0.0, color="0.4", lw=0.8)
     ad.set_ylabel("damping ratio -zeta / |lambda| (> 0 damped)" if damping == "ratio"
