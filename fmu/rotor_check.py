@@ -335,7 +335,8 @@ def add_arguments(ap) -> None:
 
 
 def run(args) -> int:
-    """The convergence study of parsed ``add_arguments`` options: a line per result as it is done, then the table."""
+    """The convergence study of parsed ``add_arguments`` options: a line per result as it is done, then the table;
+    exit status 1 when a setting's runs failed (their row says why)."""
     from blade_sim.errors import InputError
 
     st = rotor_floquet(args.scenario)
@@ -345,6 +346,8 @@ def run(args) -> int:
             raise InputError("--steps", repr(h), f"must divide the revolution ({T:.9g} s), e.g. {T / 300:g}")
     if args.revs < 2:
         raise InputError("--revs", repr(args.revs), "must be an integer >= 2")
+    if args.ssp and not Path(args.ssp).is_file():
+        raise InputError(str(args.ssp), "--ssp", "no such file (an .ssp from 'blade-sim fmu ssp', or leave it out)")
     with tempfile.TemporaryDirectory(prefix="rotor_check_ssp_") as tmp:
         if args.ssp:
             ssp = Path(args.ssp)
@@ -359,7 +362,7 @@ def run(args) -> int:
         res = convergence(ssp, steps=args.steps, settings=args.settings, revolutions=args.revs, stability=st,
                           progress=show)
     print("\n".join(convergence_lines(res)))
-    return 0
+    return 0 if all(r.modes for r in res) else 1  # a failed run is a row of the table and exit status 1
 
 
 def main(argv=None) -> int:

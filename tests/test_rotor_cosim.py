@@ -131,6 +131,7 @@ def test_explicit_jacobi_coupling_is_first_order_and_fails_the_check_at_5_ms(rot
     (["--settings", "jacobi:-1"], "argument --settings: 'jacobi:-1': must be SCHEME[:N]"),
     (["--steps", "0.007"], "--steps: 0.007: must divide the revolution (1.5 s)"),
     (["--revs", "1"], "--revs: 1: must be an integer >= 2"),
+    (["--ssp", "/nonexistent/rotor.ssp"], "/nonexistent/rotor.ssp: --ssp: no such file"),
 ])
 def test_cli_rotor_check_refuses_bad_options_in_one_line(capsys, args, needle):
     """``blade-sim fmu rotor-check``: a bad option is one line naming it and its rule, exit 2, before any run."""
