@@ -110,6 +110,18 @@ class Report:
         return path
 
 
+def timed(f, repeats: int) -> tuple[float, float]:
+    """(least, median) wall time in s of ``repeats`` calls of f()."""
+    import statistics
+
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t)
+    return min(ts), statistics.median(ts)
+
+
 def _loadavg():
     try:
         return [round(x, 2) for x in os.getloadavg()]

@@ -168,15 +168,6 @@ def dop853_errors(rep, n_list, steps, methods) -> None:
     print()
 
 
-def _best(f, repeats):
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return min(ts)
-
-
 def speed(rep, revs, repeats, n_list) -> None:
     """x real time at the default step, each method, N in n_list."""
     from blade_sim.simulate import Simulator, simulator_for
@@ -199,7 +190,7 @@ def speed(rep, revs, repeats, n_list) -> None:
                 sim.set_state(state)
                 sim.step(turbine_time)
 
-            t = _best(run, repeats)
+            t = _report.timed(run, repeats)[0]
             per_step[m] = t / steps
             x = turbine_time / t
             extra = ""

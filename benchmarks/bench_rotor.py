@@ -15,7 +15,6 @@ import argparse
 import concurrent.futures as cf
 import math
 import multiprocessing
-import statistics
 import time
 import warnings
 
@@ -25,15 +24,6 @@ import numpy as np
 POINT_MS = 20.0  # one coupled stability point, linear + linearized
 DIAGRAM_S = 2.0  # a 30-point Campbell diagram on 2 cores
 SWEEPS = {"V0_over_tip_speed": ("operating", (0.05, 0.20)), "f_fa": ("tower", (1.0, 3.0))}
-
-
-def timed(f, repeats):
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return min(ts), statistics.median(ts)
 
 
 def point(args):
@@ -98,19 +88,19 @@ def main(argv=None) -> int:
         print(f"the rotor on its tower ({system.n_blades} blades, N = {system.model.n_modes}, {system.n_states} "
               f"states; {st.n_steps} Magnus steps/rev), {_report.kernel_backend()} kernels")
         for label, kw in (("linear + linearized", {}), ("linear only", {"linearized": False})):
-            best, med = timed(lambda kw=kw: rotor_stability(system, **kw), r)
+            best, med = _report.timed(lambda kw=kw: rotor_stability(system, **kw), r)
             tail = f" ({verdict(1e3 * best, POINT_MS, 'ms')})" if not kw else ""
             print(f"  one point, {label}: {1e3 * best:.2f} ms (median {1e3 * med:.2f}){tail}")
             rep.figure(f"one point, {label}", 1e3 * best, "ms")
             rep.figure(f"one point, {label}: median", 1e3 * med, "ms")
-        best, med = timed(lambda: rotor_of_scenario(sc, build_model(sc.blade, sc.options, sc.turbine)), r)
+        best, med = _report.timed(lambda: rotor_of_scenario(sc, build_model(sc.blade, sc.options, sc.turbine)), r)
         print(f"  build scenario -> RotorTower with a new blade model: {1e3 * best:.2f} ms (median {1e3 * med:.2f})")
         rep.figure("build with a new blade model", 1e3 * best, "ms")
-        best, med = timed(lambda: rotor_of_scenario(load_scenario(path)), r)
+        best, med = _report.timed(lambda: rotor_of_scenario(load_scenario(path)), r)
         print(f"  load + build, the blade model shared (operating values or tower changed): {1e3 * best:.2f} ms "
               f"(median {1e3 * med:.2f})")
         rep.figure("load + build, shared blade model", 1e3 * best, "ms")
-        best, med = timed(lambda: rotor_stability(rotor_of_scenario(load_scenario(path))).summary(), r)
+        best, med = _report.timed(lambda: rotor_stability(rotor_of_scenario(load_scenario(path))).summary(), r)
         print(f"  one point end to end (load, build, stability, summary): {1e3 * best:.2f} ms (median "
               f"{1e3 * med:.2f})")
         rep.figure("one point end to end", 1e3 * best, "ms")
