@@ -31,14 +31,14 @@ def cmd_modes(args) -> int:
     from .scenario import load_blade_or_scenario
 
     sc = load_blade_or_scenario(args.file)
-    n = args.n_modes if args.n_modes is not None else sc.n_modes
-    modes = solve_modes(sc.blade, sc.rotor_speed, n, precone=sc.precone, tol=args.tol)
+    n = args.n_modes if args.n_modes is not None else sc.options.n_modes
+    modes = solve_modes(sc.blade, sc.rotor_speed, n, precone=sc.blade.precone, tol=args.tol)
     if args.json:
         print(json.dumps(modes.to_dict()))
     else:
         rpm = sc.rotor_speed * 30 / 3.141592653589793
         print(f"{sc.blade.name}: l = {sc.blade.length:.3f} m, e1 = {sc.blade.hub_offset:.3f} m, "
-              f"mass {sc.blade.total_mass:.1f} kg, {rpm:.2f} rpm, precone {sc.precone * 57.29577951308232:.2f} deg, "
+              f"mass {sc.blade.total_mass:.1f} kg, {rpm:.2f} rpm, precone {math.degrees(sc.blade.precone):.2f} deg, "
               f"{modes.n_elements} elements")
         print(f"{'dof':8s} {'mode':>4s} {'per rev':>10s} {'Hz':>10s} {'rad/s':>10s} {'est. error':>12s}")
         for d in DOFS:

@@ -27,7 +27,8 @@ from .model.signals import OUTPUTS, Input
 
 __all__ = ["DIVERGENCE_LIMIT", "METHODS", "workspace", "integrate", "step_outputs", "outputs_at", "rk4_fundamental",
            "mesh", "expm", "magnus_linear", "magnus_linearized", "GAUSS_NODES", "small_matmul", "magnus_exponent",
-           "magnus_linear_parts", "magnus_exponent_of"]
+           "magnus_linear_parts", "magnus_exponent_of", "gauss_point", "magnus_workspace", "augment_into",
+           "magnus_stages_into", "magnus_advance"]
 
 DIVERGENCE_LIMIT = 1.0  # |generalized coordinate| (tip deflection / l, rad) beyond which a run has diverged
 _N_OUT = len(OUTPUTS)  # the outputs' part of a row of ``integrate``
@@ -469,6 +470,54 @@ def magnus_exponent_of(a, b, c, tau):
 
 
 @kernel
+def gauss_point(mesh, k, g):
+    """The azimuth of Gauss point g (0, 1) of mesh step k, and the step's length."""
+    h = mesh[k + 1] - mesh[k]
+    return mesh[k] + (_C1 if g == 0 else _C2) * h, h
+
+
+@kernel
+def magnus_workspace(n, steps):
+    """The arrays of one Magnus revolution of an affine system of n states in its augmented form: the monodromy
+    (identity), the step propagators (steps, 3, n + 1, n + 1), A at the two Gauss points, the zero state."""
+    m = n + 1
+    return np.eye(m), np.zeros((steps, 3, m, m)), np.zeros((m, m)), np.zeros((m, m)), np.zeros(n)
+
+
+@kernel
+def augment_into(A, L, z, h, trace):
+    """The augmented matrix [[L, z], [0, 0]] of the affine system q' = z + L q into A (its last row left as it is);
+    returns trace + h/2 tr L (one Gauss point's share of int tr L over a step h)."""
+    n = L.shape[0]
+    for i in range(n):
+        A[i, n] = z[i]
+        trace += 0.5 * h * L[i, i]
+        for j in range(n):
+            A[i, j] = L[i, j]
+    return trace
+
+
+@kernel
+def magnus_stages_into(A1, A2, h, sub, stages):
+    """The fourth-order Magnus propagators of one step h (A at its Gauss points A1, A2) from its start to its end
+    into sub[2], and to its two Gauss points into sub[0], sub[1] when ``stages`` (sub: (3, m, m))."""
+    a, b, c = magnus_linear_parts(A1, A2, h)
+    if stages:
+        sub[0] = expm(magnus_exponent_of(a, b, c, _C1 * h))
+        sub[1] = expm(magnus_exponent_of(a, b, c, _C2 * h))
+    sub[2] = expm(magnus_exponent_of(a, b, c, h))
+
+
+@kernel
+def magnus_advance(A1, A2, h, Phi, trace):
+    """Phi carried over one step h of the fourth-order Magnus method (A at its Gauss points A1, A2), and trace +
+    int tr A over the step (Gauss rule)."""
+    for i in range(Phi.shape[0]):
+        trace += 0.5 * h * (A1[i, i] + A2[i, i])
+    return small_matmul(expm(magnus_exponent(A1, A2, h, h)), Phi), trace
+
+
+@kernel
 def magnus_linear(mesh, t0, u, kd):
     """One revolution of the linear system q' = Z + L q (Eq. 25) in the augmented form y = [q, 1], y' = [[L, Z],
     [0, 0]] y, by fourth-order Magnus steps on the mesh. Returns the augmented monodromy (n + 1, n + 1) (Phi of
@@ -477,31 +526,17 @@ def magnus_linear(mesh, t0, u, kd):
     n = 6 * kd.n_modes
     Om = kd.Omega
     ns = mesh.shape[0] - 1
-    M = np.eye(n + 1)
-    sub = np.empty((ns, 3, n + 1, n + 1))
-    A1 = np.zeros((n + 1, n + 1))
-    A2 = np.zeros((n + 1, n + 1))
+    M, sub, A1, A2, zero = magnus_workspace(n, ns)
     L = np.empty((n, n))
-    zero = np.zeros(n)
     uk = u.copy()
     trace = 0.0
     for k in range(ns):
-        a = mesh[k]
-        h = mesh[k + 1] - a
         for g in range(2):
-            ps = a + (_C1 if g == 0 else _C2) * h
+            ps, h = gauss_point(mesh, k, g)
             uk[Input.t] = t0 + (ps - mesh[0]) / Om
             z = rhs_jac(ps, zero, uk, 0.0, kd, L)
-            A = A1 if g == 0 else A2
-            for i in range(n):
-                A[i, n] = z[i]
-                trace += 0.5 * h * L[i, i]
-                for j in range(n):
-                    A[i, j] = L[i, j]
-        a_, b_, c_ = magnus_linear_parts(A1, A2, h)
-        sub[k, 0] = expm(magnus_exponent_of(a_, b_, c_, _C1 * h))
-        sub[k, 1] = expm(magnus_exponent_of(a_, b_, c_, _C2 * h))
-        sub[k, 2] = expm(magnus_exponent_of(a_, b_, c_, h))
+            trace = augment_into(A1 if g == 0 else A2, L, z, h, trace)
+        magnus_stages_into(A1, A2, h, sub[k], True)
         M = small_matmul(sub[k, 2], M)
     return M, sub, trace
 
@@ -525,17 +560,13 @@ def magnus_linearized(mesh, t0, u, kd, y0, sub, orbit):
     starts = np.empty((ns, n))
     given = orbit.shape[0] > 0
     for k in range(ns):
-        a = mesh[k]
-        h = mesh[k + 1] - a
         starts[k] = y[:n]
         for g in range(2):
-            ps = a + (_C1 if g == 0 else _C2) * h
+            ps, h = gauss_point(mesh, k, g)
             uk[Input.t] = t0 + (ps - mesh[0]) / Om
             qg = orbit[k, g].copy() if given else np.dot(sub[k, g], y)[:n]
             rhs_jac(ps, qg, uk, 1.0, kd, A1 if g == 0 else A2)
-        for i in range(n):
-            trace += 0.5 * h * (A1[i, i] + A2[i, i])
-        Phi = small_matmul(expm(magnus_exponent(A1, A2, h, h)), Phi)
+        Phi, trace = magnus_advance(A1, A2, h, Phi, trace)
         if not given:
             y = np.dot(sub[k, 2], y)
     return Phi, trace, starts

@@ -72,7 +72,7 @@ def chord_study(case, scales=CHORD_SCALES, V_bar: float = 0.10) -> np.ndarray:
             st = stability(model, inputs)
         rr = model.rigid_rotor
         _, _, alpha = rr.section_loads(inputs.V0, inputs.nu, inputs.theta_GS)
-        a75 = float(np.interp(0.75 * (sc.blade.hub_offset + sc.blade.length * math.cos(sc.precone)), rr.r, alpha))
+        a75 = float(np.interp(0.75 * (sc.blade.hub_offset + sc.blade.length * math.cos(sc.blade.precone)), rr.r, alpha))
         gam = lock_number(sc.blade, sc.turbine)
         rows.append([f, gam, -gam / 16, math.degrees(tp.theta_GS), math.degrees(a75),
                      sc.turbine.lift_slope * math.sin(a75), pt.power / 1e3, st.zeta("flap 1"),

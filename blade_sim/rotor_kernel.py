@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .integrators import GAUSS_NODES, expm, magnus_exponent, magnus_exponent_of, magnus_linear_parts, small_matmul
+from .integrators import augment_into, gauss_point, magnus_advance, magnus_stages_into, magnus_workspace, small_matmul
 from .model.jit import kernel
 from .model.kernel import RIGID, inverse_mass, rigid_aero_into
 from .model.kernel import rhs_into as blade_rhs_into
@@ -29,7 +29,6 @@ __all__ = ["H_VEL", "Work", "workspace", "blade_evaluations", "rhs_into", "jacob
            "coupled_rhs", "coupled_jacobian", "magnus_linear", "magnus_linearized"]
 
 H_VEL = 0.02  # m/s: the step of the fourth-order difference in the hub velocity
-_C1, _C2 = GAUSS_NODES
 _N_OUT = len(OUTPUTS)
 _FOURTH = (1.0, -1.0, 2.0, -2.0)  # the hub-velocity steps of the fourth-order difference, in H_VEL
 
@@ -300,31 +299,17 @@ def magnus_linear(mesh, B, u0, tower, kd, stages):
     ``stages``), and int tr A0 dpsi (Gauss rule)."""
     n = B * 6 * kd.n_modes + 4
     ns = mesh.shape[0] - 1
-    M = np.eye(n + 1)
-    sub = np.zeros((ns, 3, n + 1, n + 1))
-    A1 = np.zeros((n + 1, n + 1))
-    A2 = np.zeros((n + 1, n + 1))
+    M, sub, A1, A2, zero = magnus_workspace(n, ns)
     A0 = np.empty((n, n))
     G0 = np.empty(n)
-    zero = np.zeros(n)
     w = workspace(u0, B, 6 * kd.n_modes, kd)
     trace = 0.0
     for k in range(ns):
-        a = mesh[k]
-        h = mesh[k + 1] - a
         for g in range(2):
-            jacobian_into(a + (_C1 if g == 0 else _C2) * h, zero, 0.0, B, tower, kd, w, G0, A0)
-            A = A1 if g == 0 else A2
-            for i in range(n):
-                A[i, n] = G0[i]
-                trace += 0.5 * h * A0[i, i]
-                for j in range(n):
-                    A[i, j] = A0[i, j]
-        a_, b_, c_ = magnus_linear_parts(A1, A2, h)
-        if stages:
-            sub[k, 0] = expm(magnus_exponent_of(a_, b_, c_, _C1 * h))
-            sub[k, 1] = expm(magnus_exponent_of(a_, b_, c_, _C2 * h))
-        sub[k, 2] = expm(magnus_exponent_of(a_, b_, c_, h))
+            ps, h = gauss_point(mesh, k, g)
+            jacobian_into(ps, zero, 0.0, B, tower, kd, w, G0, A0)
+            trace = augment_into(A1 if g == 0 else A2, A0, G0, h, trace)
+        magnus_stages_into(A1, A2, h, sub[k], stages)
         M = small_matmul(sub[k, 2], M)
     return M, sub, trace
 
@@ -346,13 +331,10 @@ def magnus_linearized(mesh, B, u0, tower, kd, y0, sub):
     y = y0.copy()
     trace = 0.0
     for k in range(ns):
-        a = mesh[k]
-        h = mesh[k + 1] - a
         for g in range(2):
             zg[:] = np.dot(sub[k, g], y)[:n]
-            jacobian_into(a + (_C1 if g == 0 else _C2) * h, zg, 1.0, B, tower, kd, w, out, A1 if g == 0 else A2)
-        for i in range(n):
-            trace += 0.5 * h * (A1[i, i] + A2[i, i])
-        Phi = small_matmul(expm(magnus_exponent(A1, A2, h, h)), Phi)
+            ps, h = gauss_point(mesh, k, g)
+            jacobian_into(ps, zg, 1.0, B, tower, kd, w, out, A1 if g == 0 else A2)
+        Phi, trace = magnus_advance(A1, A2, h, Phi, trace)
         y = np.dot(sub[k, 2], y)
     return Phi, trace

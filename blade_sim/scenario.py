@@ -73,14 +73,6 @@ class Scenario:
     def rotor_speed(self) -> float:
         return self.turbine.Omega
 
-    @property
-    def precone(self) -> float:
-        return self.blade.precone
-
-    @property
-    def n_modes(self) -> int:
-        return self.options.n_modes
-
     def with_(self, **changes) -> "Scenario":
         return replace(self, **changes)
 

@@ -86,7 +86,7 @@ def test_without_aerodynamics_and_gravity_torsion_is_the_rotating_mode_and_undam
     assert np.max(np.abs(c.damping_ratio("linear"))) < 1e-7
     for k, rpm in enumerate(c.values):
         sc, _, _ = _point(p, "speed_rpm", rpm)
-        fem = solve_modes(sc.blade, sc.rotor_speed, 1, precone=sc.precone).hz("torsion")[0]
+        fem = solve_modes(sc.blade, sc.rotor_speed, 1, precone=sc.blade.precone).hz("torsion")[0]
         assert c.hz("linear")[k, c.labels.index("torsion 1")] == pytest.approx(fem, rel=1e-4)
 
 

@@ -83,7 +83,7 @@ def test_rk4_torsion_zeta_against_the_rk4_stability_polynomial():
     from blade_sim.paper_zeta import RK4_STEPS, _scenario, rk4_study
 
     sc = _scenario(case)
-    omega = solve_modes(sc.blade, sc.turbine.Omega, 1, precone=sc.precone, tol=1e-7).per_rev("torsion")[0]
+    omega = solve_modes(sc.blade, sc.turbine.Omega, 1, precone=sc.blade.precone, tol=1e-7).per_rev("torsion")[0]
     assert omega == pytest.approx(29.61, abs=0.05)
     rows, ref = rk4_study(case)
     assert tuple(rows[:, 0]) == RK4_STEPS
@@ -109,10 +109,10 @@ def test_flap_zeta_against_the_chord_scales_with_the_lock_number():
     np.testing.assert_allclose(rows[:, 6], 133.0, rtol=1e-5)  # the design shaft power at each
     sc = _scenario(case)
     b, t = sc.blade, sc.turbine
-    R = b.hub_offset + b.length * math.cos(sc.precone)
+    R = b.hub_offset + b.length * math.cos(sc.blade.precone)
     x = np.linspace(0, b.length, 5001)
-    Ib = np.trapezoid(np.interp(x, b.r, b.mass) * (b.hub_offset + x * math.cos(sc.precone)) ** 2, x)
-    c75 = np.interp((0.75 * R - b.hub_offset) / math.cos(sc.precone), b.r, b.chord)
+    Ib = np.trapezoid(np.interp(x, b.r, b.mass) * (b.hub_offset + x * math.cos(sc.blade.precone)) ** 2, x)
+    c75 = np.interp((0.75 * R - b.hub_offset) / math.cos(sc.blade.precone), b.r, b.chord)
     lock = t.rho * t.lift_slope * c75 * R**4 / Ib
     np.testing.assert_allclose(rows[:, 1], lock * np.array(CHORD_SCALES), rtol=1e-3)
     flap = rows[:, 7]

@@ -21,7 +21,7 @@ DEFAULT = ROOT / "scenarios" / "mod0_rated.toml"
 
 def test_default_scenario_is_the_papers_fig8_case():
     sc = load_scenario(DEFAULT)
-    assert sc.precone == pytest.approx(math.radians(7))
+    assert sc.blade.precone == pytest.approx(math.radians(7))
     assert sc.options.x_A == pytest.approx(0.001 * sc.blade.length)
     assert sc.inputs.V0 == pytest.approx(0.10 * PAPER.tip_speed)
     assert sc.inputs.theta_GS == 0.0 and sc.inputs.inclination == 0.0

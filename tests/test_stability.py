@@ -314,7 +314,7 @@ def test_lift_range_in_axial_uniform_wind_against_the_strip_angle_by_hand(tmp_pa
     sc = load_scenario(p)
     model = build_model(sc.blade, sc.options, sc.turbine)
     inputs, _ = operating_point(sc, model)
-    b, bp, Om, th = sc.blade, sc.precone, PAPER.Omega, sc.inputs.theta_GS
+    b, bp, Om, th = sc.blade, sc.blade.precone, PAPER.Omega, sc.inputs.theta_GS
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         nu = model.rigid_rotor.point(sc.inputs.V0, th).nu

@@ -47,7 +47,7 @@ and then every number is the paper model's, bit for bit), ``blade_sim.model.aero
   A4  the apparent mass: the noncirculatory loads of the accelerations (h_dd, phi_dd) as a mass matrix, so that
       (M_bar + M_a(theta_GS)) x'' = F; M_a is symmetric, constant in psi and the state, of degree 2 in sin, cos of
       theta_GS (``apparent_mass``, its coefficients precomputed; ``mass_matrix``). The rhs then solves with the
-      full mass matrix instead of the diagonal M_bar (``_rate_full``); so do rhs_jac and ``stiff_part``.
+      full mass matrix instead of the diagonal M_bar (``_minv_dot``); so do rhs_jac and ``stiff_part``.
 Dropped (order eps^3 or the paper's assumptions): nonlinear structural (Mil'-type) terms, products of phi with any
 DOF, the cubic tension terms (u in the centrifugal tension, w sin bp), rotary inertia in bending (k_m^2/l^2 ~ eps^2
 times bending), drag in the flap force, aerodynamic axial forces, unsteady (C(k) < 1, dynamic inflow) aerodynamics
@@ -365,25 +365,24 @@ def inverse_mass(u, kd):
 
 
 @kernel
-def _rate(q, F, Minv, out):
-    """q' = [x', M^-1 F] into out, of the state q = [x, x'] and the generalized forces F[:, 0] (M diagonal: Minv its
-    inverse)."""
-    n3 = F.shape[0]
-    for i in range(n3):
-        out[i] = q[n3 + i]
-        out[n3 + i] = Minv[i] * F[i, 0]
+def _minv_dot(kd, Mi, X, i, k):
+    """(M^-1 X)[i, k]: M diagonal in the paper model (kd.Minv its inverse), the full inverse Mi (3N, 3N) of
+    ``inverse_mass`` in the pitch-rate model (A4)."""
+    if not kd.pitch_rate:
+        return kd.Minv[i] * X[i, k]
+    acc = 0.0
+    for j in range(X.shape[0]):
+        acc += Mi[i, j] * X[j, k]
+    return acc
 
 
 @kernel
-def _rate_full(q, F, Mi, out):
-    """``_rate`` with the full inverse mass matrix Mi (3N, 3N) (the pitch-rate model, A4)."""
+def _rate(q, F, kd, Mi, out):
+    """q' = [x', M^-1 F] into out, of the state q = [x, x'] and the generalized forces F[:, 0]."""
     n3 = F.shape[0]
     for i in range(n3):
         out[i] = q[n3 + i]
-        acc = 0.0
-        for j in range(n3):
-            acc += Mi[i, j] * F[j, 0]
-        out[n3 + i] = acc
+        out[n3 + i] = _minv_dot(kd, Mi, F, i, 0)
 
 
 @kernel
@@ -412,10 +411,7 @@ def rhs_into(psi, q, u, nl, kd, F, Mi, R, out):
         aero_forces_into(q, nl, kd, R, F, 1)
         for i in range(F.shape[0]):
             F[i, 0] += F[i, 1]
-    if kd.pitch_rate:
-        _rate_full(q, F, Mi, out)
-    else:
-        _rate(q, F, kd.Minv, out)
+    _rate(q, F, kd, Mi, out)
 
 
 @kernel
@@ -433,37 +429,20 @@ def rhs_jac(psi, q, u, nl, kd, J):
     if kd.aero:
         F[:, 0] += aero_jacobian(psi, q, u, nl, kd, Ja)
     out = np.empty(n)
-    if kd.pitch_rate:
-        Mi = _mass_inverse(u, kd)
-        _rate_jacobian_full(Ja, Mi, J)
-        _rate_full(q, F, Mi, out)
-    else:
-        _rate_jacobian(Ja, kd.Minv, J)
-        _rate(q, F, kd.Minv, out)
+    Mi = inverse_mass(u, kd)
+    _rate_jacobian(Ja, kd, Mi, J)
+    _rate(q, F, kd, Mi, out)
     return out
 
 
 @kernel
-def _rate_jacobian(Ja, Minv, J):
+def _rate_jacobian(Ja, kd, Mi, J):
     """d(q')/dq into J from the Jacobian Ja (3N, 6N) of the generalized forces: [[0, I], M^-1 Ja]."""
     n3, n = Ja.shape
     for i in range(n3):
         for k in range(n):
             J[i, k] = 1.0 if k == n3 + i else 0.0
-            J[n3 + i, k] = Minv[i] * Ja[i, k]
-
-
-@kernel
-def _rate_jacobian_full(Ja, Mi, J):
-    """``_rate_jacobian`` with the full inverse mass matrix Mi (3N, 3N) (the pitch-rate model, A4)."""
-    n3, n = Ja.shape
-    for i in range(n3):
-        for k in range(n):
-            J[i, k] = 1.0 if k == n3 + i else 0.0
-            acc = 0.0
-            for j in range(n3):
-                acc += Mi[i, j] * Ja[j, k]
-            J[n3 + i, k] = acc
+            J[n3 + i, k] = _minv_dot(kd, Mi, Ja, i, k)
 
 
 @kernel
@@ -478,7 +457,4 @@ def stiff_part(u, kd, J):
     z = np.zeros(n3)
     Ja = np.zeros((n3, 2 * n3))
     structural_jacobian(z, z, c2t, s2t, 0.0, 0.0, kd, Ja)
-    if kd.pitch_rate:
-        _rate_jacobian_full(Ja, _mass_inverse(u, kd), J)
-    else:
-        _rate_jacobian(Ja, kd.Minv, J)
+    _rate_jacobian(Ja, kd, inverse_mass(u, kd), J)
