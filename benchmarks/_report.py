@@ -34,11 +34,15 @@ SCHEMA = 1  # the layout of the JSON report
 
 # --- the report ---
 
-def add_arguments(ap) -> None:
-    """The options every benchmark takes for its report."""
+def parse(ap, argv):
+    """The benchmark's arguments, with the options every benchmark takes for its report; the library made
+    importable (``ensure_importable``)."""
     ap.add_argument("--json", metavar="PATH", help="write the figures to PATH (default: benchmarks/results/<bench>-"
                     "<commit>-<time>.json)")
     ap.add_argument("--no-json", action="store_true", help="print only, write no JSON report")
+    a = ap.parse_args(argv)
+    ensure_importable()
+    return a
 
 
 class Report:

@@ -122,9 +122,7 @@ def main(argv=None) -> int:
                     "--repeats when smaller)")
     ap.add_argument("--compile", action="store_true", help="also time the first instantiation on a machine (empty "
                     "cache) and a later one")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
-    _report.ensure_importable()
+    a = _report.parse(ap, argv)
     with _report.Report("bench_fmu", a, {"revs": a.revs, "repeats": a.repeats, "compile": a.compile}) as rep:
         revs, repeats = a.revs, a.repeats
         T = 2 * math.pi / (4 * math.pi / 3)

@@ -283,9 +283,7 @@ def main(argv=None) -> int:
     ap.add_argument("--calls", type=int, default=None, help="calls of each profiled kernel (default 200000)")
     ap.add_argument("--no-profile", action="store_true", help="skip part 4 (its loops compile in 10-20 s)")
     ap.add_argument("--parts", default="1234", help="which parts to run (default 1234)")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
-    _report.ensure_importable()
+    a = _report.parse(ap, argv)
     q = a.quick
     revs = a.revs if a.revs is not None else (10.0 if q else 100.0)
     repeats = a.repeats if a.repeats is not None else (1 if q else 5)

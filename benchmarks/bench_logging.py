@@ -311,8 +311,7 @@ def main(argv=None) -> int:
                     help="a RerunSink keyword argument, e.g. strip_every=1 (repeatable)")
     ap.add_argument("--mcap-opt", action="append", default=[], metavar="NAME=VALUE",
                     help="a McapSink keyword argument, e.g. scene_per_rev=36 (repeatable)")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
+    a = _report.parse(ap, argv)
     if a.revs < 5 or a.repeats < 1:
         ap.error("--revs must be >= 5 (the short run is a fifth of it) and --repeats >= 1")
     for key, opts in (("rerun", a.rerun_opt), ("mcap", a.mcap_opt)):
@@ -322,7 +321,6 @@ def main(argv=None) -> int:
                 OPTIONS[key][name.strip()] = ast.literal_eval(val.strip())
             except (ValueError, SyntaxError):
                 OPTIONS[key][name.strip()] = val.strip()
-    _report.ensure_importable()
     from blade_sim.simulate import simulate_scenario
 
     sc = _report.load_scenario_with(_report.scenario_path())

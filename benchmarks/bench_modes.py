@@ -43,9 +43,7 @@ def bench(name, blade, omega, repeats, rep):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=200, help="solves per blade (default 200)")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
-    _report.ensure_importable()
+    a = _report.parse(ap, argv)
     from blade_sim.blade import BUILTIN_BLADES, load_blade, uniform_blade
     from blade_sim.constants import PAPER
 

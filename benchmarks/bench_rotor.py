@@ -65,9 +65,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=20, help="repetitions of the one-point timings (default 20; "
                     "the builds: as many, the diagrams: 3 or --repeats when smaller)")
     ap.add_argument("--workers", type=int, default=2, help="processes of the diagrams' pool (default 2)")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
-    _report.ensure_importable()
+    a = _report.parse(ap, argv)
     from blade_sim.model import build_model
     from blade_sim.rotor import rotor_of_scenario, rotor_stability
     from blade_sim.scenario import load_scenario

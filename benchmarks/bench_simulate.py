@@ -14,21 +14,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import time
 
 import _report
 
 TARGET = {1: 2000.0, 3: 300.0}
-
-
-def best(f, repeats=5):
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return min(ts), statistics.median(ts)
 
 
 def main(argv=None) -> int:
@@ -37,9 +27,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5, help="runs without outputs (default 5; with outputs: 3, "
                     "or --repeats when smaller)")
     ap.add_argument("--calls", type=int, default=20000, help="right-hand-side calls timed (default 20000)")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
-    _report.ensure_importable()
+    a = _report.parse(ap, argv)
     from blade_sim.simulate import simulator_for
 
     with _report.Report("bench_simulate", a, {"revs": a.revs, "repeats": a.repeats, "calls": a.calls}) as rep:
@@ -65,8 +53,8 @@ def main(argv=None) -> int:
                 sim.set_state(state)
                 sim.run(turbine_time, T / 360)
 
-            t1, m1 = best(run_plain, a.repeats)
-            t2, m2 = best(run_out, min(3, a.repeats))
+            t1, m1 = _report.timed(run_plain, a.repeats)
+            t2, m2 = _report.timed(run_out, min(3, a.repeats))
             k = a.calls
             kernel = _report.rhs_kernel_call(sim)
             per_call = None

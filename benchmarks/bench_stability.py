@@ -37,9 +37,7 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, default=100, help="points of the sweep (default 100)")
     ap.add_argument("--repeats", type=int, default=20, help="repetitions of the one-point timings (default 20; "
                     "the RK4 reference and the sweeps: 3, or --repeats when smaller)")
-    _report.add_arguments(ap)
-    a = ap.parse_args(argv)
-    _report.ensure_importable()
+    a = _report.parse(ap, argv)
     from blade_sim.simulate import simulator_for
     from blade_sim.stability import stability
     from blade_sim.sweep import sweep

@@ -39,7 +39,9 @@ _PACKAGES = ("blade_sim", "viewers")  # the packages this FMU carries in its res
 _FIXED_MTIME = 946684800  # 2000-01-01: the file times of the cached copy do not depend on when it was made
 
 
-def _cache_base() -> Path:
+def cache_base() -> Path:
+    """The folder of the FMU's caches (its kernels, the compiled export): $BLADE_SIM_CACHE_DIR, else
+    $XDG_CACHE_HOME/blade-sim or ~/.cache/blade-sim."""
     env = os.environ.get("BLADE_SIM_CACHE_DIR")
     if env:
         return Path(env)
@@ -77,7 +79,7 @@ def _stable_copy(resources: Path):
         for line in (resources / "blade_sim" / "__init__.py").read_text().splitlines():
             if line.startswith("__version__"):
                 version = line.split("=", 1)[1].strip().strip("\"'")
-        base = _cache_base()
+        base = cache_base()
         target = base / f"{version}-{h.hexdigest()[:20]}"
         if (target / "COMPLETE").exists():
             return target, None
@@ -104,7 +106,7 @@ def _stable_copy(resources: Path):
                 shutil.rmtree(tmp, ignore_errors=True)
         return target, None
     except (OSError, ValueError) as e:  # an unwritable cache: the resources folder, the plain-Python kernels
-        return None, f"cannot write the kernel cache under {_cache_base()} ({e})"
+        return None, f"cannot write the kernel cache under {cache_base()} ({e})"
 
 
 _EXIT_GUARDED = set()  # the FMU binaries whose interpreter state this process resets at exit

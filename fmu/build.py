@@ -52,9 +52,9 @@ def build_export_wrapper(out_dir: str | Path | None = None) -> Path:
         h.update(p.relative_to(EXPORT_SOURCES).as_posix().encode() + b"\0" + p.read_bytes())
     h.update(" ".join([cxx, include, *flags]).encode())
     if out_dir is None:
-        from .blade_sim_fmu import _cache_base
+        from .blade_sim_fmu import cache_base
 
-        out_dir = _cache_base() / "pythonfmu-export"
+        out_dir = cache_base() / "pythonfmu-export"
     out = Path(out_dir) / f"pythonfmu-export-{h.hexdigest()[:20]}.so"
     if out.is_file():
         return out
