@@ -32,6 +32,7 @@ import scipy.integrate
 import scipy.optimize
 
 from .errors import InputError
+from .model.jit import kernel
 
 __all__ = ["FloquetResult", "Track", "monodromy", "floquet", "floquet_of", "track"]
 
@@ -242,8 +243,10 @@ def _groups(groups, n: int):
     return out
 
 
+@kernel(inline=False)
 def _sinkhorn(P, iters, tol):
-    """Row and column scales r, s of the Sinkhorn-Knopp iteration on P (see _balance); returns r."""
+    """Row and column scales r, s of the Sinkhorn-Knopp iteration on P (see _balance); returns r. Compiled: a few
+    hundred tiny steps."""
     floor = 1e-300
     n, m = P.shape
     r = np.ones(n)
@@ -276,14 +279,6 @@ def _sinkhorn(P, iters, tol):
             acc += P[i, j] * s[j]
         r[i] = 1.0 / max(acc, floor)
     return r
-
-
-try:  # the iteration is a few hundred tiny steps: compiled where numba is present (1e-3 of the numpy time)
-    import numba as _numba
-
-    _sinkhorn = _numba.njit(cache=True)(_sinkhorn)
-except ImportError:  # pragma: no cover
-    pass
 
 
 def _balance(V: np.ndarray, iters: int = 500, tol: float = 1e-10) -> np.ndarray:

@@ -12,6 +12,8 @@ the ``*.nbi``/``*.nbc`` files of ``__pycache__`` (a fresh install or FMU cache f
 
 from __future__ import annotations
 
+import sys
+import threading
 import types
 
 try:
@@ -77,10 +79,26 @@ def entry_point(f, args):
     or f itself without numba. Calling it skips the dispatcher's typing of the arguments."""
     if numba is None or not isinstance(f, CPUDispatcher):
         return f
+    timer = threading.Timer(COMPILE_NOTICE, _compile_notice, (f.__name__,))
+    timer.daemon = True
+    timer.start()
     try:
         return f.compile(tuple(numba.typeof(a) for a in args))
     except Exception:  # pragma: no cover - any numba API difference: the plain dispatcher
         return f
+    finally:
+        timer.cancel()
+
+
+COMPILE_NOTICE = 3.0  # s: a first compile that takes longer says so on a terminal (a cold cache: up to a minute)
+_NOTICED: set = set()
+
+
+def _compile_notice(name: str) -> None:
+    if name not in _NOTICED and sys.stderr.isatty():
+        _NOTICED.add(name)
+        print(f"blade-sim: compiling {name} with numba (once: it is cached for later runs) ...", file=sys.stderr,
+              flush=True)
 
 
 def _all_points(n):

@@ -47,7 +47,7 @@ and then every number is the paper model's, bit for bit), ``blade_sim.model.aero
   A4  the apparent mass: the noncirculatory loads of the accelerations (h_dd, phi_dd) as a mass matrix, so that
       (M_bar + M_a(theta_GS)) x'' = F; M_a is symmetric, constant in psi and the state, of degree 2 in sin, cos of
       theta_GS (``apparent_mass``, its coefficients precomputed; ``mass_matrix``). The rhs then solves with the
-      full mass matrix instead of the diagonal M_bar (``_minv_dot``); so do rhs_jac and ``stiff_part``.
+      full mass matrix instead of the diagonal M_bar (``_minv_into``); so do rhs_jac and ``stiff_part``.
 Dropped (order eps^3 or the paper's assumptions): nonlinear structural (Mil'-type) terms, products of phi with any
 DOF, the cubic tension terms (u in the centrifugal tension, w sin bp), rotary inertia in bending (k_m^2/l^2 ~ eps^2
 times bending), drag in the flap force, aerodynamic axial forces, unsteady (C(k) < 1, dynamic inflow) aerodynamics
@@ -365,15 +365,19 @@ def inverse_mass(u, kd):
 
 
 @kernel
-def _minv_dot(kd, Mi, X, i, k):
-    """(M^-1 X)[i, k]: M diagonal in the paper model (kd.Minv its inverse), the full inverse Mi (3N, 3N) of
-    ``inverse_mass`` in the pitch-rate model (A4)."""
-    if not kd.pitch_rate:
-        return kd.Minv[i] * X[i, k]
-    acc = 0.0
-    for j in range(X.shape[0]):
-        acc += Mi[i, j] * X[j, k]
-    return acc
+def _minv_into(kd, Mi, X, k, out, o):
+    """out[o + i] = (M^-1 X)[i, k] for i < 3N: M diagonal in the paper model (kd.Minv its inverse), the full inverse
+    Mi (3N, 3N) of ``inverse_mass`` in the pitch-rate model (A4)."""
+    n3 = X.shape[0]
+    if kd.pitch_rate:
+        for i in range(n3):
+            acc = 0.0
+            for j in range(n3):
+                acc += Mi[i, j] * X[j, k]
+            out[o + i] = acc
+    else:
+        for i in range(n3):
+            out[o + i] = kd.Minv[i] * X[i, k]
 
 
 @kernel
@@ -382,7 +386,7 @@ def _rate(q, F, kd, Mi, out):
     n3 = F.shape[0]
     for i in range(n3):
         out[i] = q[n3 + i]
-        out[n3 + i] = _minv_dot(kd, Mi, F, i, 0)
+    _minv_into(kd, Mi, F, 0, out, n3)
 
 
 @kernel
@@ -439,10 +443,10 @@ def rhs_jac(psi, q, u, nl, kd, J):
 def _rate_jacobian(Ja, kd, Mi, J):
     """d(q')/dq into J from the Jacobian Ja (3N, 6N) of the generalized forces: [[0, I], M^-1 Ja]."""
     n3, n = Ja.shape
-    for i in range(n3):
-        for k in range(n):
+    for k in range(n):
+        for i in range(n3):
             J[i, k] = 1.0 if k == n3 + i else 0.0
-            J[n3 + i, k] = _minv_dot(kd, Mi, Ja, i, k)
+        _minv_into(kd, Mi, Ja, k, J[:, k], n3)
 
 
 @kernel
