@@ -22,15 +22,16 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["reproduce"]
+__all__ = ["reproduce", "case_text", "case_point"]
 
 V_BARS = np.round(np.arange(0.05, 0.4001, 0.025), 4)
 PRECONES = (0.0, 3.5, 7.0)
 SHADOWS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
-def _scenario_text(V_bar=0.10, precone=7.0, x_A_over_l=0.001, shadow=0.0, theta=0.0, n_modes=1, blade="builtin:mod0",
-                   initial="periodic", pitch_rate=False):
+def case_text(V_bar=0.10, precone=7.0, x_A_over_l=0.001, shadow=0.0, theta=0.0, n_modes=1, blade="builtin:mod0",
+              initial="periodic", pitch_rate=False):
+    """One of the paper's cases as scenario-file text (V_bar = V0 / (Omega R), angles in degrees)."""
     return f"""name = "paper"
 blade = "{blade}"
 [rotor]
@@ -51,11 +52,11 @@ initial = "{initial}"
 """
 
 
-def _point(kw: dict, trimmed: bool, n_steps: int | None = None) -> dict:
-    """Stability of one case (plain numbers); kw are _scenario_text arguments."""
+def case_point(kw: dict, trimmed: bool, n_steps: int | None = None) -> dict:
+    """Stability of one case (plain numbers); kw are case_text arguments."""
     from .sweep import analyze_point
 
-    text = _scenario_text(**kw)
+    text = case_text(**kw)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return analyze_point(text, str(_WORK / "paper.toml"), "V0_over_tip_speed", kw.get("V_bar", 0.10), trimmed,
@@ -74,7 +75,7 @@ def _response(kw: dict, trimmed: bool = False) -> dict:
     from .scenario import scenario_from_dict
     from .simulate import simulator_for
 
-    sc = scenario_from_dict(tomllib.loads(_scenario_text(**kw)), "paper.toml", "", _WORK)
+    sc = scenario_from_dict(tomllib.loads(case_text(**kw)), "paper.toml", "", _WORK)
     if trimmed:
         sc, tp = trim_scenario(sc)
         if tp.status != "trimmed":
@@ -145,7 +146,7 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     results = {}
     n_workers = workers or os.cpu_count() or 1
     with cf.ProcessPoolExecutor(max_workers=n_workers) as ex:
-        futs = {ex.submit(_point, kw, tr): key for key, (kw, tr) in jobs.items()}
+        futs = {ex.submit(case_point, kw, tr): key for key, (kw, tr) in jobs.items()}
         for i, f in enumerate(cf.as_completed(futs)):
             results[futs[f]] = f.result()
             if progress:
@@ -213,9 +214,9 @@ def reproduce(out_dir, *, workers: int | None = None, quick: bool = False, progr
     # of lag zeta between V0_bar = 0.10 and 0.30 untrimmed)
     sens = _sensitivity(mod0, out, n_workers)
     # the "zeta near -1" explained
-    zeta_section = paper_zeta.section(_scenario_text, out, V, PRECONES, results, sw, quick)
+    zeta_section = paper_zeta.section(case_text, out, V, PRECONES, results, sw, quick)
     # the paper's assumption 9 (no blade-tower coupling) against the rotor on its tower
-    rotor_section = rotor_report.section(_scenario_text, out, quick=quick)
+    rotor_section = rotor_report.section(case_text, out, quick=quick)
     elapsed = time.perf_counter() - t0
     report = _report(out, V, tc, tc0, results, sw, resp, cyc_rows, sens, xa, elapsed, quick,
                      zeta_section + rotor_section)
@@ -244,7 +245,7 @@ def _sensitivity(mod0, out: Path, workers: int) -> dict:
             jobs[(name, vb)] = dict(V_bar=vb, blade=str(p))
     res = {}
     with cf.ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = {ex.submit(_point, kw, False): key for key, kw in jobs.items()}
+        futs = {ex.submit(case_point, kw, False): key for key, kw in jobs.items()}
         for f in cf.as_completed(futs):
             res[futs[f]] = f.result()
     table = {}

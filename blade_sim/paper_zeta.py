@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CHORD_SCALES", "RK4_STEPS", "chord_study", "rk4_study", "rk4_zeta_shift", "lock_number",
+__all__ = ["case_scenario", "CHORD_SCALES", "RK4_STEPS", "chord_study", "rk4_study", "rk4_zeta_shift", "lock_number",
            "pitch_rate_jobs", "section"]
 
 CHORD_SCALES = (1.0, 1.25, 1.5, 1.75, 2.0)
@@ -31,8 +31,8 @@ RK4_STEPS = (96, 128, 160, 200, 250, 300, 360)
 DOFS = ("flap 1", "lag 1", "torsion 1")
 
 
-def _scenario(case, **kw):
-    """The paper's case as a Scenario: ``case`` the scenario text of keywords (``blade_sim.paper._scenario_text``,
+def case_scenario(case, **kw):
+    """The paper's case as a Scenario: ``case`` the scenario text of keywords (``blade_sim.paper.case_text``,
     passed in: this module is below ``blade_sim.paper``)."""
     from .scenario import scenario_from_dict
 
@@ -52,13 +52,13 @@ def lock_number(blade, turbine) -> float:
 def chord_study(case, scales=CHORD_SCALES, V_bar: float = 0.10) -> np.ndarray:
     """(a) Rows per chord scale: scale, Lock number, -gamma/16, trimmed theta_GS (deg), angle of attack (deg) and
     lift coefficient a sin(alpha_e) at 0.75 R, shaft power (kW), flap zeta linear and linearized, lag and torsion
-    zeta (linear). The Fig. 8 case of ``case`` (see ``_scenario``; beta_p = 7 deg, x_A/l = 0.001, no shadow),
+    zeta (linear). The Fig. 8 case of ``case`` (see ``case_scenario``; beta_p = 7 deg, x_A/l = 0.001, no shadow),
     trimmed to 133 kW at V_bar."""
     from .model import build_model
     from .operating import operating_point, trim_scenario
     from .stability import stability
 
-    base = _scenario(case, V_bar=V_bar)
+    base = case_scenario(case, V_bar=V_bar)
     rows = []
     for f in scales:
         sc, tp = trim_scenario(replace(base, blade=base.blade.scaled(chord=f)))
@@ -100,7 +100,7 @@ def rk4_study(case, steps=RK4_STEPS, V_bar: float = 0.10):
     from .operating import operating_point
     from .stability import stability
 
-    sc = _scenario(case, V_bar=V_bar)
+    sc = case_scenario(case, V_bar=V_bar)
     model = build_model(sc.blade, sc.options, sc.turbine)
     inputs, _ = operating_point(sc, model)
     with warnings.catch_warnings():
@@ -173,7 +173,7 @@ def _plot_torsion(V, cols, path):
 
 
 def section(case, out: Path, V, precones, results: dict, sw: dict, quick: bool) -> list[str]:
-    """Compute (a) and (b) on the scenarios of ``case`` (``_scenario``), collect (c) from the pool's ``results``
+    """Compute (a) and (b) on the scenarios of ``case`` (``case_scenario``), collect (c) from the pool's ``results``
     (``pitch_rate_jobs``) beside the paper's sweeps ``sw`` (``blade_sim.paper``), write the tables and figures into
     out and return the report's lines."""
     from . import plotting

@@ -27,7 +27,8 @@ import numpy as np
 
 from .errors import InputError, NumericalError
 
-__all__ = ["FREQUENCIES_HZ", "MASSES_KG", "TOLERANCE", "COLUMNS", "TowerSweep", "tower_sweep", "section"]
+__all__ = ["FREQUENCIES_HZ", "MASSES_KG", "TOLERANCE", "COLUMNS", "TowerSweep", "tower_sweep", "section", "rotor_case",
+           "section_lines"]
 
 FREQUENCIES_HZ = tuple(0.5 * 2.0 ** (k / 4) for k in range(21))  # 0.5 .. 16 Hz, four a doubling, 2 Hz included
 MASSES_KG = (3000.0, 9000.0, 30000.0)  # around the illustrative 9000 kg of mod0_rotor_tower.toml
@@ -148,8 +149,8 @@ def tower_sweep(scenario, frequencies=FREQUENCIES_HZ, masses=MASSES_KG, *, linea
 
 # ------------------------------------------------------------------------------------------------ the report
 
-def _rotor_scenario(case):
-    """The paper's Fig. 8 case (``case``: ``blade_sim.paper._scenario_text``; shadow A = 0.3) on the Tower FMU's
+def rotor_case(case):
+    """The paper's Fig. 8 case (``case``: ``blade_sim.paper.case_text``; shadow A = 0.3) on the Tower FMU's
     default tower, two blades: scenarios/mod0_rotor_tower.toml."""
     import tomllib
 
@@ -209,17 +210,18 @@ def plot_tower_sweep(sw: TowerSweep, path) -> Path:
 
 
 def section(case, out: Path, *, quick: bool = False) -> list[str]:
-    """Run the sweep on the paper's rotor-tower case (``_rotor_scenario``), write rotor_tower_sweep.csv/.png into
+    """Run the sweep on the paper's rotor-tower case (``rotor_case``), write rotor_tower_sweep.csv/.png into
     out and return the report's lines. quick: every other frequency."""
-    sc = _rotor_scenario(case)
+    sc = rotor_case(case)
     freqs = FREQUENCIES_HZ[::2] if quick else FREQUENCIES_HZ
     sw = tower_sweep(sc, freqs, MASSES_KG)
     sw.write_csv(out / "rotor_tower_sweep.csv")
     plot_tower_sweep(sw, out / "rotor_tower_sweep.png")
-    return _lines(sw, sc.tower, quick)
+    return section_lines(sw, sc.tower, quick)
 
 
-def _lines(sw: TowerSweep, tower, quick: bool) -> list[str]:
+def section_lines(sw: TowerSweep, tower, quick: bool) -> list[str]:
+    """The report's lines on a tower sweep: the setting, the table, the thresholds per mass, the limits."""
     (iso, isoN, lag_rev), flap = sw.isolated["lag 1"], sw.isolated["flap 1"][0]
     ms = sw.masses
     freqs = sw.col("f_hz", ms[0])

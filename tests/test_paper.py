@@ -62,15 +62,15 @@ def test_paper_scenarios_are_the_papers_model_unless_asked():
     """Every paper figure's scenario has no pitch-rate key (the text as before, the option False); (c)'s has it."""
     import tomllib
 
-    from blade_sim.paper import _scenario_text
-    from blade_sim.paper_zeta import _scenario
+    from blade_sim.paper import case_text
+    from blade_sim.paper_zeta import case_scenario
 
-    case = _scenario_text
-    assert "pitch_rate" not in _scenario_text() and "pitch_rate" not in _scenario_text(V_bar=0.4, precone=0.0)
-    assert "x_A_over_l = 0.001\n[operating]" in _scenario_text()
-    assert tomllib.loads(_scenario_text(pitch_rate=True))["model"]["pitch_rate_terms"] is True
-    assert _scenario(case).options.pitch_rate_terms is False
-    assert _scenario(case, pitch_rate=True).options.pitch_rate_terms is True
+    case = case_text
+    assert "pitch_rate" not in case_text() and "pitch_rate" not in case_text(V_bar=0.4, precone=0.0)
+    assert "x_A_over_l = 0.001\n[operating]" in case_text()
+    assert tomllib.loads(case_text(pitch_rate=True))["model"]["pitch_rate_terms"] is True
+    assert case_scenario(case).options.pitch_rate_terms is False
+    assert case_scenario(case, pitch_rate=True).options.pitch_rate_terms is True
 
 
 def test_rk4_torsion_zeta_against_the_rk4_stability_polynomial():
@@ -79,10 +79,10 @@ def test_rk4_torsion_zeta_against_the_rk4_stability_polynomial():
     on the imaginary axis), omega the rotating torsion frequency of the modes (29.6/rev); flap and lag (2.9, 4.4/rev)
     hardly move."""
     from blade_sim.modes import solve_modes
-    from blade_sim.paper import _scenario_text as case
-    from blade_sim.paper_zeta import RK4_STEPS, _scenario, rk4_study
+    from blade_sim.paper import case_text as case
+    from blade_sim.paper_zeta import RK4_STEPS, case_scenario, rk4_study
 
-    sc = _scenario(case)
+    sc = case_scenario(case)
     omega = solve_modes(sc.blade, sc.turbine.Omega, 1, precone=sc.blade.precone, tol=1e-7).per_rev("torsion")[0]
     assert omega == pytest.approx(29.61, abs=0.05)
     rows, ref = rk4_study(case)
@@ -101,13 +101,13 @@ def test_flap_zeta_against_the_chord_scales_with_the_lock_number():
     """(a): each chord scale trimmed to 133 kW at V0/(Omega R) = 0.10; the flap zeta grows with the chord as the
     Lock number gamma = rho a c(0.75 R) R^4 / I_b does (a rigid hinged blade: zeta = -gamma/16), the lift
     coefficient and the pitch at trim fall."""
-    from blade_sim.paper import _scenario_text as case
-    from blade_sim.paper_zeta import CHORD_SCALES, _scenario, chord_study
+    from blade_sim.paper import case_text as case
+    from blade_sim.paper_zeta import CHORD_SCALES, case_scenario, chord_study
 
     rows = chord_study(case)
     assert tuple(rows[:, 0]) == CHORD_SCALES
     np.testing.assert_allclose(rows[:, 6], 133.0, rtol=1e-5)  # the design shaft power at each
-    sc = _scenario(case)
+    sc = case_scenario(case)
     b, t = sc.blade, sc.turbine
     R = b.hub_offset + b.length * math.cos(sc.blade.precone)
     x = np.linspace(0, b.length, 5001)
@@ -127,9 +127,9 @@ def test_flap_zeta_against_the_chord_scales_with_the_lock_number():
 def test_torsion_is_damped_with_the_pitch_rate_terms(V_bar, trimmed):
     """(c) at the ends of the paper's sweep: torsion zeta negative with the pitch-rate terms, about +0.001 in the
     paper's model (set by x_A alone)."""
-    from blade_sim.paper import _point
+    from blade_sim.paper import case_point
 
-    pr = _point(dict(V_bar=V_bar, pitch_rate=True), trimmed)
-    paper = _point(dict(V_bar=V_bar), trimmed)
+    pr = case_point(dict(V_bar=V_bar, pitch_rate=True), trimmed)
+    paper = case_point(dict(V_bar=V_bar), trimmed)
     assert pr["zeta_linear"]["torsion 1"] < -0.05 and pr["zeta_linearized"]["torsion 1"] < -0.05
     assert 0 < paper["zeta_linear"]["torsion 1"] < 0.005

@@ -11,7 +11,7 @@ import pytest
 
 from blade_sim import rotor_report as rr
 from blade_sim.errors import InputError
-from blade_sim.paper import _scenario_text
+from blade_sim.paper import case_text
 from blade_sim.rotor import rotor_of_scenario
 from blade_sim.scenario import load_scenario
 
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def scenario():
-    return rr._rotor_scenario(_scenario_text)
+    return rr.rotor_case(case_text)
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,7 @@ def test_threshold_edge_cases(small):
 
 
 def test_the_report_lines_and_figure(small, scenario, tmp_path):
-    lines = "".join(rr._lines(small, scenario.tower, quick=True))
+    lines = "".join(rr.section_lines(small, scenario.tower, quick=True))
     assert lines.startswith("## The rotor on its tower\n") and "(rotor_tower_sweep.png)" in lines
     assert "from a tower of 8 Hz on" in lines and "quick mode" in lines
     assert rr.plot_tower_sweep(small, tmp_path / "s.png").read_bytes()[:4] == b"\x89PNG"

@@ -60,25 +60,28 @@ def test_the_loop_is_affine_in_the_hub_acceleration_and_solved_exactly(rated):
     system = RotorTower(model, inputs, Tower(), 2)
     rng = np.random.default_rng(1)
     z = np.concatenate([rng.normal(size=2 * system.nb) * 0.02, [0.01, -0.02, 0.05, 0.03]])
-    k = system._k
     psi = 0.7
-    for nl in (0.0, 1.0):
-        q = z[:system.nb].copy()
 
-        def f(a, q=q, nl=nl):
-            return np.concatenate(k.loads(psi, q, system._u(psi, z[-2:], a), nl))
+    def loads(b, a, linear=False):
+        """Blade b's rates and hub forces (hub_FZ, hub_FY) at the hub acceleration a, from the blade model alone."""
+        u = replace(system.inputs, hub_vel_fa=z[-2], hub_vel_ss=z[-1], hub_acc_fa=a[0], hub_acc_ss=a[1])
+        p, q = system.azimuth(psi, b), z[system.blade(b)]
+        o = model.outputs(p, q, u, psi / model.Omega, linear=linear)
+        return np.concatenate([model.rhs(p, q, u, psi / model.Omega, linear=linear), [o["hub_FZ"], o["hub_FY"]]])
 
-        f0, f1, f2 = f((0.0, 0.0)), f((1.0, 0.0)), f((0.0, 1.0))
-        got = f((3.7, -2.2))
+    for linear in (True, False):
+        f0, f1, f2 = loads(0, (0.0, 0.0), linear), loads(0, (1.0, 0.0), linear), loads(0, (0.0, 1.0), linear)
+        got = loads(0, (3.7, -2.2), linear)
         assert np.max(np.abs(got - (f0 + 3.7 * (f1 - f0) - 2.2 * (f2 - f0)))) <= 1e-13 * np.max(np.abs(got))
     a = system.hub_acceleration(psi, z)
-    F = sum(k.loads(system.azimuth(psi, b), z[system.blade(b)], system._u(psi, z[-2:], a), 1.0)[1] for b in (0, 1))
+    F = sum(loads(b, a)[-2:] for b in (0, 1))
     x, v = z[-4:-2], z[-2:]
     resid = system.tower.mass * a - (F - system.tower.stiffness * x - system.tower.damping * v)
     assert np.max(np.abs(resid)) <= 1e-10 * np.max(np.abs(F))
     # the blades' inertia is added to the tower's: dF/da on the diagonal lies between -B M_b (rigid blades) and 0
     # (the blade's modes take their share of the mass instantaneously)
-    D = np.array([system._affine(psi, z, 1.0)[1][d, d] for d in (0, 1)])
+    D = np.array([sum(loads(b, e)[-2 + d] - loads(b, (0.0, 0.0))[-2 + d] for b in (0, 1))
+                  for d, e in ((0, (1.0, 0.0)), (1, (0.0, 1.0)))])
     assert np.all((-system.rotor_mass < D) & (D < 0)), D
 
 
